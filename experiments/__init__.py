@@ -1,0 +1,1 @@
+"""quadlab.experiments: comparisons, figures, benchmarks and the ``quadlab`` command line."""

@@ -1,0 +1,52 @@
+"""The ``quadlab`` command line: ``quadlab maps ...``, ``quadlab plan ...`` and later commands.
+
+Exit codes: 0 success; 1 a well-formed request without a solution (e.g. no path);
+2 bad input (one line on stderr naming the file, field or value).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from quadlab.maps.errors import QuadlabError
+
+
+class UsageError(QuadlabError):
+    """Bad command-line arguments."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser with every subcommand registered."""
+    from quadlab.experiments import cmd_maps, cmd_plan
+
+    parser = _Parser(prog="quadlab", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    cmd_maps.register(sub)
+    cmd_plan.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args) or 0)
+    except QuadlabError as exc:
+        print(f"quadlab: error: {exc}".splitlines()[0], file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("quadlab: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

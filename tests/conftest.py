@@ -1,0 +1,42 @@
+"""Shared fixtures: the public maps beside the checkout (../shared/maps), skipped when absent.
+
+* ``shared_dir``: the folder (skip when absent).
+* ``shared_map``: a function ``name -> Path`` that skips the test when the file is absent.
+* ``shared_map_path``: parametrises a test over every shared JSON map (52 of them).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+_ROOT = Path(__file__).resolve().parents[1]
+SHARED_MAPS = Path(os.environ.get("QUADLAB_SHARED_MAPS", _ROOT.parent / "shared" / "maps"))
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    if "shared_map_path" in metafunc.fixturenames:
+        files = sorted(SHARED_MAPS.rglob("*.json")) if SHARED_MAPS.is_dir() else []
+        ids = [str(p.relative_to(SHARED_MAPS)) for p in files]
+        metafunc.parametrize("shared_map_path", files, ids=ids)
+
+
+@pytest.fixture
+def shared_dir() -> Path:
+    if not SHARED_MAPS.is_dir():
+        pytest.skip(f"no shared maps folder at {SHARED_MAPS}")
+    return SHARED_MAPS
+
+
+@pytest.fixture
+def shared_map() -> Callable[[str], Path]:
+    def get(name: str) -> Path:
+        p = SHARED_MAPS / name
+        if not p.is_file():
+            pytest.skip(f"shared map {name} not present ({SHARED_MAPS})")
+        return p
+
+    return get
