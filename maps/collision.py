@@ -140,6 +140,26 @@ def _check_margin(margin: float) -> float:
     return float(margin)
 
 
+def straight_run_vertices(path: np.ndarray, tol: float = 1e-9) -> list[int]:
+    """Indices of the vertices of the (N, 3) polyline that are kept when straight runs merge.
+
+    A vertex is dropped only when it lies on the segment between the last kept vertex and
+    the next one (within ``tol`` m) and the path does not turn back there, so the polyline
+    through the kept vertices covers exactly the same points.
+    """
+    if len(path) < 3:
+        return list(range(len(path)))
+    keep = [0]
+    for i in range(1, len(path) - 1):
+        a, b, c = path[keep[-1]], path[i], path[i + 1]
+        ab, bc = b - a, c - b
+        cross = np.linalg.norm(np.cross(ab, bc))
+        if cross > tol * max(np.linalg.norm(ab) + np.linalg.norm(bc), 1.0) or np.dot(ab, bc) <= 0:
+            keep.append(i)
+    keep.append(len(path) - 1)
+    return keep
+
+
 def check_path(
     world: World, path: np.ndarray, margin: float, checker: CollisionChecker | None = None
 ) -> MarginCheck:
@@ -152,7 +172,9 @@ def check_path(
         checker: a CollisionChecker of ``world`` to reuse (built when None).
     """
     margin = _check_margin(margin)
-    p = _as_points(path, "path")
+    full = _as_points(path, "path")
+    keep = straight_run_vertices(full)
+    p = full[keep]
     checker = checker or CollisionChecker(world)
     a, b = (p[:-1], p[1:]) if len(p) > 1 else (p, p)
     hits = checker.segments_collide(a, b, margin)
@@ -160,7 +182,7 @@ def check_path(
     # fcl decides; the exact clearance is reported (and a numerically borderline touch is
     # also refused when the exact value says so).
     bad = hits | (clr < margin)
-    first = int(np.argmax(bad)) if bad.any() else None
+    first = keep[int(np.argmax(bad))] if bad.any() else None  # index of the original segment
     return MarginCheck(bool(not bad.any()), margin, float(clr.min()), "capsules", 0.0, first)
 
 

@@ -18,8 +18,9 @@ import numpy as np
 from quadlab.maps.errors import MapError
 from quadlab.maps.world import World
 
-MAX_VOXELS = 200_000_000
-"""Largest grid built (voxels); a finer request is refused before anything is allocated."""
+MAX_VOXELS = 40_000_000
+"""Largest grid built (voxels); a finer request is refused before anything is allocated.
+A graph search needs about 17 bytes per voxel, so this caps a search near 700 MB."""
 
 
 def _resolution(world: World, resolution: float | np.ndarray) -> np.ndarray:

@@ -6,7 +6,6 @@ import shutil
 import subprocess
 
 import pytest
-
 from quadlab.experiments.cli import main
 from quadlab.maps import bundled_names
 

@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
 from quadlab.maps import CollisionChecker, CollisionError, load_world, world_from_dict
 from quadlab.maps.clearance import points_clearance, polyline_clearance, segments_clearance
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from quadlab.maps import CollisionError, check_path, check_samples, world_from_dict
 
 THIN = world_from_dict(

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 from quadlab.maps import MapError, World, bundled_names, load_world, map_problems
 from quadlab.maps.io import world_from_dict, world_from_json
 
@@ -170,7 +169,7 @@ def test_bad_input_names_file_and_field(tmp_path, text, field, words):
 def test_hostile_nesting_and_size(tmp_path, monkeypatch):
     f = tmp_path / "deep.json"
     f.write_text("[" * 100_000)
-    with pytest.raises(MapError, match="deep.json"):
+    with pytest.raises(MapError, match=r"deep\.json"):
         load_world(f)
     g = tmp_path / "deep2.json"
     g.write_text('{"a":' * 100_000)
@@ -200,7 +199,7 @@ def test_start_inside_obstacle_is_a_map_problem():
 
 
 def test_world_arrays_are_checked_and_read_only():
-    with pytest.raises(MapError, match="bounds.extents"):
+    with pytest.raises(MapError, match=r"bounds\.extents"):
         World(bounds=np.zeros(5), blocks=np.zeros((0, 6)))
     w = world_from_dict(GOOD)
     with pytest.raises(ValueError):

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from quadlab.maps import MapError, OccupancyGrid, load_world, world_from_dict
 from quadlab.maps.clearance import points_clearance, segments_clearance
 

@@ -1,0 +1,1 @@
+"""quadlab.control: the Crazyflie model, the SE(3) geometric controller and the simulator."""

@@ -1,0 +1,99 @@
+"""``plan``: the one entry point to every planner."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+from quadlab.maps import World, check_path
+from quadlab.planners.errors import NoPathError, PlanningError
+from quadlab.planners.grid_search import GRID_METHODS, grid_search
+from quadlab.planners.ompl_adapter import OMPL_PLANNERS
+from quadlab.planners.result import PlanResult, polyline_length
+from quadlab.planners.sampling import sampling_plan
+from quadlab.planners.shortcut import shortcut_path
+
+METHODS = (*GRID_METHODS, *OMPL_PLANNERS)
+"""Every method name ``plan`` accepts."""
+
+
+def plan(
+    world: World,
+    start: np.ndarray | None = None,
+    goal: np.ndarray | None = None,
+    method: str = "astar",
+    resolution: float | np.ndarray = 0.11,
+    margin: float = 0.25,
+    time_limit: float = 1.0,
+    seed: int | None = None,
+    shortcut: bool = False,
+    *,
+    simplify: bool = True,
+    altitude_weight: float = 0.0,
+    step: float = 0.02,
+) -> PlanResult:
+    """Plan a path that keeps ``margin`` (m) from every obstacle.
+
+    Defaults are the lab report's: A* on a 0.11 m grid with a 0.25 m margin, and the dense
+    path as it is (``shortcut=False``).
+
+    Args:
+        world: the World.
+        start, goal: (3,) positions in m (default: the map's).
+        method: ``"astar"``, ``"dijkstra"`` or an OMPL planner (see ``METHODS``).
+        resolution: grid voxel size for the grid methods, m.
+        margin: obstacle clearance, m.
+        time_limit: OMPL planning time, s.
+        seed: OMPL random seed.
+        shortcut: prune the path to line-of-sight waypoints.
+        simplify: OMPL path simplification.
+        altitude_weight: the grid methods' low-altitude cost weight, 1/m.
+        step: OMPL motion-check step, m.
+
+    Returns:
+        A PlanResult (path (N, 3), length, expanded, planning time, method, margin).
+
+    Raises:
+        PlanningError: bad input (naming the value); NoPathError: no path exists / time ran out.
+    """
+    t0 = time.perf_counter()
+    if method in GRID_METHODS:
+        res = grid_search(
+            world,
+            start,
+            goal,
+            method=method,
+            resolution=resolution,
+            margin=margin,
+            altitude_weight=altitude_weight,
+        )
+    elif method in OMPL_PLANNERS:
+        res = sampling_plan(
+            world,
+            start,
+            goal,
+            method=method,
+            margin=margin,
+            time_limit=time_limit,
+            seed=seed,
+            simplify=simplify,
+            step=step,
+        )
+    else:
+        raise PlanningError(
+            f"unknown planning method {method!r} (expected one of {', '.join(METHODS)})"
+        )
+    if shortcut:
+        path = shortcut_path(world, res.path, margin)
+        verdict = check_path(world, path, margin)
+        if not verdict.ok:
+            raise NoPathError("shortcut path failed the margin check", reason="unverified")
+        res = replace(
+            res,
+            path=path,
+            length=polyline_length(path),
+            min_clearance=verdict.min_clearance,
+            info={**res.info, "dense_length": res.length, "dense_vertices": len(res.path)},
+        )
+    return replace(res, planning_time=time.perf_counter() - t0)

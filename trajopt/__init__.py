@@ -1,0 +1,1 @@
+"""quadlab.trajopt: trajectories and the QP layer (constant velocity, minimum snap)."""
