@@ -140,24 +140,25 @@ def _check_margin(margin: float) -> float:
     return float(margin)
 
 
-def straight_run_vertices(path: np.ndarray, tol: float = 1e-9) -> list[int]:
-    """Indices of the vertices of the (N, 3) polyline that are kept when straight runs merge.
+def straight_run_vertices(path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Indices of the vertices of the (N, 3) polyline kept when straight runs are merged.
 
-    A vertex is dropped only when it lies on the segment between the last kept vertex and
-    the next one (within ``tol`` m) and the path does not turn back there, so the polyline
-    through the kept vertices covers exactly the same points.
+    An interior vertex is dropped only when the segments before and after it point in the
+    same direction (unit vectors within ``tol``), so the polyline through the kept vertices
+    covers exactly the same points. Zero-length segments are dropped too.
     """
-    if len(path) < 3:
-        return list(range(len(path)))
-    keep = [0]
-    for i in range(1, len(path) - 1):
-        a, b, c = path[keep[-1]], path[i], path[i + 1]
-        ab, bc = b - a, c - b
-        cross = np.linalg.norm(np.cross(ab, bc))
-        if cross > tol * max(np.linalg.norm(ab) + np.linalg.norm(bc), 1.0) or np.dot(ab, bc) <= 0:
-            keep.append(i)
-    keep.append(len(path) - 1)
-    return keep
+    n = len(path)
+    if n < 3:
+        return np.arange(n)
+    d = np.diff(path, axis=0)
+    length = np.linalg.norm(d, axis=1)
+    live = np.nonzero(length > 0)[0]  # segments of positive length
+    if len(live) == 0:
+        return np.array([0, n - 1])
+    u = d[live] / length[live, None]
+    turn = np.linalg.norm(u[1:] - u[:-1], axis=1) > tol
+    inner = live[1:][turn]  # a kept vertex starts each segment after a turn
+    return np.concatenate([[0], inner, [n - 1]])
 
 
 def check_path(
@@ -182,7 +183,7 @@ def check_path(
     # fcl decides; the exact clearance is reported (and a numerically borderline touch is
     # also refused when the exact value says so).
     bad = hits | (clr < margin)
-    first = keep[int(np.argmax(bad))] if bad.any() else None  # index of the original segment
+    first = int(keep[int(np.argmax(bad))]) if bad.any() else None  # index of the original segment
     return MarginCheck(bool(not bad.any()), margin, float(clr.min()), "capsules", 0.0, first)
 
 

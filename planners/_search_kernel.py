@@ -86,17 +86,27 @@ def best_first_search(occupied, res, start, goal, h_weight, cell_cost, cost_weig
         (path (M, 3) int64 indices start..goal or empty, cost, nodes expanded).
     """
     nx, ny, nz = occupied.shape
-    n = nx * ny * nz
+    # Work on a grid padded by one occupied voxel on every side: no bounds checks.
+    px, py, pz = nx + 2, ny + 2, nz + 2
+    n = px * py * pz
+    occ = np.ones(n, dtype=np.bool_)
     use_cost = cost_weight != 0.0 and cell_cost.shape[0] == nx
-    occ = occupied.ravel()
-    cc = cell_cost.ravel()
+    cc = np.zeros(n if use_cost else 1)
+    for i in range(nx):
+        for j in range(ny):
+            base = ((i + 1) * py + (j + 1)) * pz + 1
+            for k in range(nz):
+                occ[base + k] = occupied[i, j, k]
+                if use_cost:
+                    cc[base + k] = cell_cost[i, j, k]
     g = np.full(n, np.inf)
     parent = np.full(n, -1, dtype=np.int64)
     closed = np.zeros(n, dtype=np.bool_)
-    cap = 1024
+    cap = 4096
     keys = np.empty(cap)
     vals = np.empty(cap, dtype=np.int64)
     offs = np.empty((26, 3), dtype=np.int64)
+    delta = np.empty(26, dtype=np.int64)
     lens = np.empty(26)
     m = 0
     for a in range(-1, 2):
@@ -107,17 +117,22 @@ def best_first_search(occupied, res, start, goal, h_weight, cell_cost, cost_weig
                 offs[m, 0] = a
                 offs[m, 1] = b
                 offs[m, 2] = c
+                delta[m] = (a * py + b) * pz + c
                 lens[m] = np.sqrt((a * res[0]) ** 2 + (b * res[1]) ** 2 + (c * res[2]) ** 2)
                 m += 1
     d3 = np.sqrt(res[0] ** 2 + res[1] ** 2 + res[2] ** 2)
-    s = (start[0] * ny + start[1]) * nz + start[2]
-    t = (goal[0] * ny + goal[1]) * nz + goal[2]
+    gx = goal[0] + 1
+    gy = goal[1] + 1
+    gz = goal[2] + 1
+    s = ((start[0] + 1) * py + start[1] + 1) * pz + start[2] + 1
+    t = (gx * py + gy) * pz + gz
     g[s] = 0.0
     h0 = h_weight * _octile(
         goal[0] - start[0], goal[1] - start[1], goal[2] - start[2], res, 0.0, d3
     )
     size = _push(keys, vals, 0, h0, s)
     expanded = 0
+    pyz = py * pz
     while size > 0:
         _, u, size = _pop(keys, vals, size)
         if closed[u]:
@@ -126,17 +141,12 @@ def best_first_search(occupied, res, start, goal, h_weight, cell_cost, cost_weig
         expanded += 1
         if u == t:
             break
-        ui = u // (ny * nz)
-        uj = (u // nz) % ny
-        uk = u % nz
+        ui = u // pyz
+        uj = (u // pz) % py
+        uk = u % pz
         gu = g[u]
         for e in range(26):
-            vi = ui + offs[e, 0]
-            vj = uj + offs[e, 1]
-            vk = uk + offs[e, 2]
-            if vi < 0 or vi >= nx or vj < 0 or vj >= ny or vk < 0 or vk >= nz:
-                continue
-            v = (vi * ny + vj) * nz + vk
+            v = u + delta[e]
             if occ[v] or closed[v]:
                 continue
             w = lens[e]
@@ -148,7 +158,14 @@ def best_first_search(occupied, res, start, goal, h_weight, cell_cost, cost_weig
                 parent[v] = u
                 h = 0.0
                 if h_weight != 0.0:
-                    h = h_weight * _octile(goal[0] - vi, goal[1] - vj, goal[2] - vk, res, 0.0, d3)
+                    h = h_weight * _octile(
+                        gx - ui - offs[e, 0],
+                        gy - uj - offs[e, 1],
+                        gz - uk - offs[e, 2],
+                        res,
+                        0.0,
+                        d3,
+                    )
                 if size >= cap:
                     cap *= 2
                     nk = np.empty(cap)
@@ -168,9 +185,9 @@ def best_first_search(occupied, res, start, goal, h_weight, cell_cost, cost_weig
     path = np.empty((count, 3), dtype=np.int64)
     v = t
     for i in range(count - 1, -1, -1):
-        path[i, 0] = v // (ny * nz)
-        path[i, 1] = (v // nz) % ny
-        path[i, 2] = v % nz
+        path[i, 0] = v // pyz - 1
+        path[i, 1] = (v // pz) % py - 1
+        path[i, 2] = v % pz - 1
         if i > 0:
             v = parent[v]
     return path, g[t], expanded

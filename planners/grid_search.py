@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from quadlab.maps import OccupancyGrid, World, check_path
+from quadlab.maps import MapError, OccupancyGrid, World, check_path
 from quadlab.planners._search_kernel import best_first_search
 from quadlab.planners.altitude import height_above_support
 from quadlab.planners.endpoints import check_endpoint, snap_to_grid
@@ -59,7 +59,10 @@ def grid_search(
     s = check_endpoint(world, world.start if start is None else start, margin, "start")
     g = check_endpoint(world, world.goal if goal is None else goal, margin, "goal")
     if grid is None:
-        grid = OccupancyGrid.build(world, resolution, margin)
+        try:
+            grid = OccupancyGrid.build(world, resolution, margin)
+        except MapError as exc:  # resolution out of range: a bad planning request
+            raise PlanningError(str(exc)) from None
     si = snap_to_grid(grid, s, "start")
     gi = snap_to_grid(grid, g, "goal")
     cost_field = height_above_support(grid) if altitude_weight > 0 else _NO_COST

@@ -81,6 +81,7 @@ def solve(q: OmplQuery) -> OmplOutcome:
     setup = og.SimpleSetup(space)
     boxes = np.ascontiguousarray(q.boxes, dtype=float).reshape(-1, 6)
     need = q.margin + q.step / 2.0
+    point_clearance(0.0, 0.0, 0.0, boxes)  # load the compiled kernel outside the time limit
 
     def valid(state) -> bool:
         return bool(point_clearance(state[0], state[1], state[2], boxes) >= need)

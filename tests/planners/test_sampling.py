@@ -1,0 +1,72 @@
+"""OMPL planners: every planner under a fixed seed, margin kept, thin walls, time-outs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from quadlab.maps import load_world, world_from_dict
+from quadlab.maps.clearance import points_clearance
+from quadlab.planners import OMPL_PLANNERS, NoPathError, PlanningError, plan, sampling_plan
+from quadlab.planners._clearance_kernel import point_clearance
+
+
+@pytest.mark.parametrize("method", list(OMPL_PLANNERS))
+def test_every_planner_on_the_bundled_maze_with_a_seed(method):
+    w = load_world("lab_maze_3")
+    r = plan(w, method=method, time_limit=0.5, seed=11)
+    np.testing.assert_array_equal(r.path[0], w.start)
+    np.testing.assert_array_equal(r.path[-1], w.goal)
+    assert w.path_clearance(r.path) >= 0.25
+    # straight-line distance 4.2 m; the maze forces a detour, the grid A* path is 8.6 m
+    assert 4.2 < r.length < 12.0
+    assert r.expanded is None and r.info["seed"] == 11
+
+
+def test_seeded_rrtconnect_is_reproducible():
+    w = load_world("lab_maze_2")
+    a = sampling_plan(w, method="rrtconnect", seed=5, simplify=False)
+    b = sampling_plan(w, method="rrtconnect", seed=5, simplify=False)
+    np.testing.assert_array_equal(a.path, b.path)
+
+
+def test_motions_never_cross_a_2cm_wall():
+    w = world_from_dict(
+        {
+            "bounds": {"extents": [0, 4, 0, 4, 0, 2]},
+            "blocks": [{"extents": [2.0, 2.02, 0.0, 3.2, 0.0, 2.0]}],
+            "start": [1.0, 1.0, 1.0],
+            "goal": [3.0, 1.0, 1.0],
+        }
+    )
+    for method in ("rrtconnect", "bitstar"):
+        r = sampling_plan(w, method=method, margin=0.1, time_limit=0.5)
+        assert w.path_clearance(r.path) >= 0.1
+        assert np.max(r.path[:, 1]) > 3.2  # it went around the wall's end
+
+
+def test_no_solution_in_time_is_no_path(shared_map):
+    w = load_world(shared_map("test_impossible.json"))
+    with pytest.raises(NoPathError, match="time limit") as info:
+        sampling_plan(w, method="rrtconnect", margin=0.1, time_limit=0.2)
+    assert info.value.reason == "timeout"
+
+
+def test_bad_sampling_input():
+    w = load_world("lab_maze_1")
+    with pytest.raises(PlanningError, match="unknown"):
+        sampling_plan(w, method="lazyprmstar")
+    with pytest.raises(PlanningError, match="time_limit"):
+        sampling_plan(w, time_limit=0.0)
+    with pytest.raises(PlanningError, match="step"):
+        sampling_plan(w, step=0.0)
+    with pytest.raises(PlanningError, match="inside an obstacle"):
+        sampling_plan(w, start=[-1.05, -1.7, 0.3])
+
+
+def test_validity_kernel_matches_exact_clearance():
+    w = load_world("lab_maze_1")
+    rng = np.random.default_rng(3)
+    pts = w.lower + rng.random((500, 3)) * w.size
+    exact = points_clearance(pts, w.obstacles)
+    fast = np.array([point_clearance(*p, w.obstacles) for p in pts])
+    np.testing.assert_allclose(fast, exact, atol=1e-12)
