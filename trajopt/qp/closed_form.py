@@ -1,0 +1,49 @@
+"""Closed-form backend for the equality-only problem (Richter, Bry & Roy, 2013).
+
+The free variables are the derivatives of orders 1..r-1 at interior waypoints; the cost is
+a block-tridiagonal quadratic in them, solved by block elimination in O(M) time. Problems
+with inequality constraints need a QP backend (OSQP or cvxpy).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from quadlab.trajopt.basis import endpoint_hessian, endpoint_matrix
+from quadlab.trajopt.errors import TrajoptError
+from quadlab.trajopt.qp._closed_form_kernel import closed_form
+from quadlab.trajopt.qp.problem import MinDerivativeProblem
+from quadlab.trajopt.qp.solution import QPSolution
+from quadlab.trajopt.trajectory import PiecewisePolynomial
+
+_AINV: dict[int, np.ndarray] = {}
+
+
+def _ainv(r: int) -> np.ndarray:
+    if r not in _AINV:
+        _AINV[r] = np.linalg.inv(endpoint_matrix(r))
+    return _AINV[r]
+
+
+def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
+    """Solve an equality-only MinDerivativeProblem exactly."""
+    if problem.constraints is not None and len(problem.constraints):
+        raise TrajoptError(
+            "the closed-form backend handles equality constraints only; use 'osqp' or 'cvxpy'"
+        )
+    t0 = time.perf_counter()
+    r = problem.order
+    c3, cost = closed_form(
+        problem.durations,
+        problem.waypoints,
+        problem.start_derivatives,
+        problem.end_derivatives,
+        np.asarray(endpoint_hessian(r)),
+        _ainv(r),
+        r,
+    )
+    coeffs = np.zeros((c3.shape[0], c3.shape[1], 4))
+    coeffs[:, :, :3] = c3
+    traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(problem.durations)]), coeffs)
+    return QPSolution(traj, float(cost), "closed_form", time.perf_counter() - t0)

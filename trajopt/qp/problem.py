@@ -1,0 +1,146 @@
+"""The minimum-derivative problem.
+
+Minimise ``sum over axes of integral (d^r p / dt^r)^2 dt`` over piecewise polynomials of
+degree 2r - 1 through the waypoints at the given segment times, with the derivatives of
+orders 1..r-1 fixed at both ends (rest by default) and continuous at interior waypoints,
+plus optional linear inequalities on values of the trajectory at chosen times. The
+optimum is C^(2r-2). r = 1 is the piecewise-linear (constant-velocity) trajectory, r = 4
+minimum snap (degree 7), r = 2 and 3 minimum acceleration and jerk.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from quadlab.trajopt.errors import TrajoptError
+
+
+def _array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarray:
+    a = np.array(value, dtype=float)
+    ok = a.ndim == len(shape) and all(
+        s is None or s == d for s, d in zip(shape, a.shape, strict=False)
+    )
+    if not ok:
+        want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+        raise TrajoptError(f"{name}: expected shape {want}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise TrajoptError(f"{name}: values must be finite")
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class LinearConstraints:
+    """Rows ``lower <= direction . p^(order)(breaks[segment] + tau) <= upper``.
+
+    Attributes (K rows):
+        segment: (K,) int segment indices.
+        tau: (K,) times since the segment's start, s (0 <= tau <= duration of the segment).
+        order: (K,) int derivative orders (0 position, 1 velocity, ...).
+        direction: (K, 3) row vectors over x, y, z.
+        lower, upper: (K,) bounds (-inf / inf allowed), units of the derivative.
+    """
+
+    segment: np.ndarray
+    tau: np.ndarray
+    order: np.ndarray
+    direction: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def __post_init__(self) -> None:
+        seg = np.asarray(self.segment)
+        k = len(seg)
+        if seg.ndim != 1 or not np.issubdtype(seg.dtype, np.integer):
+            raise TrajoptError(f"segment: expected (K,) integers, got {seg.dtype} {seg.shape}")
+        for name, shape in (("tau", (k,)), ("direction", (k, 3))):
+            object.__setattr__(self, name, _array(name, getattr(self, name), shape))
+        order = np.asarray(self.order)
+        if order.shape != (k,) or not np.issubdtype(order.dtype, np.integer) or np.any(order < 0):
+            raise TrajoptError(f"order: expected ({k},) integers >= 0, got {order}")
+        for name in ("lower", "upper"):
+            a = np.array(getattr(self, name), dtype=float)
+            if a.shape != (k,) or np.any(np.isnan(a)):
+                raise TrajoptError(
+                    f"{name}: expected ({k},) numbers (inf allowed), got shape {a.shape}"
+                )
+            object.__setattr__(self, name, a)
+        if np.any(self.lower > self.upper):
+            raise TrajoptError("lower must not exceed upper")
+        object.__setattr__(self, "segment", seg.astype(np.int64))
+        object.__setattr__(self, "order", order.astype(np.int64))
+
+    def __len__(self) -> int:
+        return len(self.segment)
+
+    @staticmethod
+    def concatenate(parts: list[LinearConstraints]) -> LinearConstraints:
+        """One set of rows from several."""
+        return LinearConstraints(
+            *(
+                np.concatenate([getattr(p, f) for p in parts])
+                for f in ("segment", "tau", "order", "direction", "lower", "upper")
+            )
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class MinDerivativeProblem:
+    """A minimum-derivative trajectory problem (see the module docstring).
+
+    Attributes:
+        waypoints: (M + 1, 3) positions, m.
+        durations: (M,) segment times, s (> 0).
+        order: r >= 1, the derivative whose squared integral is minimised.
+        start_derivatives: (r - 1, 3) derivatives of orders 1..r-1 at the start (zeros: rest).
+        end_derivatives: (r - 1, 3) the same at the end.
+        constraints: optional LinearConstraints.
+    """
+
+    waypoints: np.ndarray
+    durations: np.ndarray
+    order: int = 4
+    start_derivatives: np.ndarray | None = None
+    end_derivatives: np.ndarray | None = None
+    constraints: LinearConstraints | None = None
+
+    def __post_init__(self) -> None:
+        r = self.order
+        if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or not 1 <= r <= 6:
+            raise TrajoptError(f"order: expected an integer 1..6, got {r!r}")
+        w = _array("waypoints", self.waypoints, (None, 3))
+        if len(w) < 2:
+            raise TrajoptError(f"waypoints: expected at least 2 points, got {len(w)}")
+        t = _array("durations", self.durations, (len(w) - 1,))
+        if np.any(t <= 0):
+            i = int(np.argmax(t <= 0))
+            raise TrajoptError(f"durations[{i}] = {t[i]}: every segment time must be > 0 s")
+        object.__setattr__(self, "waypoints", w)
+        object.__setattr__(self, "durations", t)
+        object.__setattr__(self, "order", int(r))
+        for name in ("start_derivatives", "end_derivatives"):
+            v = getattr(self, name)
+            v = np.zeros((r - 1, 3)) if v is None else v
+            object.__setattr__(self, name, _array(name, v, (r - 1, 3)))
+        c = self.constraints
+        if c is not None:
+            if not isinstance(c, LinearConstraints):
+                raise TrajoptError("constraints: expected LinearConstraints")
+            m = len(t)
+            if np.any((c.segment < 0) | (c.segment >= m)):
+                raise TrajoptError(f"constraints.segment: indices must be in 0..{m - 1}")
+            if np.any((c.tau < -1e-12) | (c.tau > t[c.segment] + 1e-12)):
+                raise TrajoptError("constraints.tau: times must lie within their segment")
+            if np.any(c.order > 2 * r - 1):
+                raise TrajoptError(f"constraints.order: at most {2 * r - 1} for degree {2 * r - 1}")
+
+    @property
+    def degree(self) -> int:
+        """Polynomial degree 2r - 1."""
+        return 2 * self.order - 1
+
+    @property
+    def num_segments(self) -> int:
+        """M."""
+        return len(self.durations)
