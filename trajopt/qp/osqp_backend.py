@@ -13,13 +13,14 @@ from quadlab.trajopt.qp.solution import QPSolution
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 SETTINGS = {
-    "eps_abs": 1e-9,
-    "eps_rel": 1e-9,
+    "eps_abs": 1e-7,
+    "eps_rel": 1e-7,
     "max_iter": 50000,
     "polishing": True,
     "verbose": False,
 }
-"""OSQP settings: tight tolerances and solution polishing, so backends agree to 1e-6."""
+"""OSQP settings: 1e-7 tolerances, then solution polishing (an exact KKT solve on the
+active set), so backends agree to 1e-6 or better; tighter eps stalls ADMM here."""
 
 
 def trajectory_from_normalised(q: np.ndarray, problem: MinDerivativeProblem) -> PiecewisePolynomial:

@@ -22,7 +22,7 @@ def _array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarra
         s is None or s == d for s, d in zip(shape, a.shape, strict=False)
     )
     if not ok:
-        want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+        want = str(tuple("N" if s is None else s for s in shape)).replace("'", "")
         raise TrajoptError(f"{name}: expected shape {want}, got {a.shape}")
     if not np.all(np.isfinite(a)):
         raise TrajoptError(f"{name}: values must be finite")

@@ -1,0 +1,153 @@
+"""The QP layer: backends agree, continuity, interpolation, optimality, constant velocity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from quadlab.trajopt import (
+    BACKENDS,
+    LinearConstraints,
+    MinDerivativeProblem,
+    TrajoptError,
+    constant_velocity,
+    min_snap,
+    solve,
+)
+from quadlab.trajopt.basis import cost_hessian, to_real_coefficients
+
+
+def random_problem(seed: int, m: int = 8, order: int = 4) -> MinDerivativeProblem:
+    rng = np.random.default_rng(seed)
+    steps = rng.normal(0, 1, (m, 3))
+    steps *= rng.uniform(1, 2, (m, 1)) / np.linalg.norm(steps, axis=1, keepdims=True)
+    w = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    return MinDerivativeProblem(w, np.linalg.norm(steps, axis=1), order)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_backends_agree(order):
+    p = random_problem(order, order=order)
+    sols = {b: solve(p, b) for b in BACKENDS}
+    ref = sols["closed_form"]
+    t = np.linspace(0, ref.trajectory.duration, 500)
+    for b, s in sols.items():
+        assert s.cost == pytest.approx(ref.cost, rel=1e-6), b
+        np.testing.assert_allclose(s.trajectory(t), ref.trajectory(t), rtol=1e-6, atol=1e-6 * np.abs(ref.trajectory(t)).max())
+
+
+@pytest.mark.parametrize("order", [2, 3, 4])
+def test_continuity_up_to_2r_minus_2_and_interpolation(order):
+    s = solve(random_problem(10 + order, order=order)).trajectory
+    p = random_problem(10 + order, order=order)
+    np.testing.assert_allclose(s(s.breaks), p.waypoints, atol=1e-9)
+    inner = s.breaks[1:-1]
+    for k in range(2 * order - 1):
+        seg = np.searchsorted(s.breaks, inner, side="right") - 1
+        left = np.array([np.polynomial.polynomial.polyval(s.durations[i - 1], np.polynomial.polynomial.polyder(s.coeffs[i - 1, :, :3], k)) for i in seg])
+        right = np.array([np.polynomial.polynomial.polyval(0.0, np.polynomial.polynomial.polyder(s.coeffs[i, :, :3], k)) for i in seg])
+        scale = max(1.0, np.abs(left).max())
+        np.testing.assert_allclose(left, right, atol=1e-7 * scale, err_msg=f"derivative {k}")
+    # rest to rest
+    for k in range(1, order):
+        np.testing.assert_allclose(s(0.0, k), 0.0, atol=1e-9)
+        np.testing.assert_allclose(s(s.duration, k), 0.0, atol=1e-8)
+
+
+def test_random_feasible_perturbations_never_lower_the_cost():
+    p = random_problem(21, m=5, order=4)
+    sol = solve(p)
+    d, r = p.degree, p.order
+    h0 = cost_hessian(d, r)
+    rng = np.random.default_rng(0)
+    # feasible directions: degree-7 polynomials that vanish with their first 3 derivatives at
+    # both ends of one segment, i.e. s^4 (1 - s)^4, added to a segment
+    bump = np.polynomial.polynomial.polypow([0, 1], 4)
+    bump = np.polynomial.polynomial.polymul(bump, np.polynomial.polynomial.polypow([1, -1], 4))[:8]
+    assert len(bump) == 8
+
+    def cost(traj):
+        total = 0.0
+        for i, T in enumerate(traj.durations):
+            q = traj.coeffs[i, :, :3] * (T ** np.arange(d + 1))[:, None]
+            total += T ** (1 - 2 * r) * np.einsum("na,nm,ma->", q, h0, q)
+        return total
+
+    assert cost(sol.trajectory) == pytest.approx(sol.cost, rel=1e-9)
+    from quadlab.trajopt import PiecewisePolynomial
+
+    for _ in range(20):
+        i = rng.integers(p.num_segments)
+        coeffs = sol.trajectory.coeffs.copy()
+        amp = rng.normal(0, 0.5, 3)
+        T = p.durations[i]
+        coeffs[i, :, :3] += to_real_coefficients(np.outer(bump, amp)[None], np.array([T]))[0]
+        assert cost(PiecewisePolynomial(sol.trajectory.breaks, coeffs)) >= sol.cost * (1 - 1e-12)
+
+
+def test_constant_velocity_is_the_r1_qp():
+    path = np.array([[0, 0, 1], [1, 0, 1], [1, 2, 1], [0.5, 2.5, 1.5]], dtype=float)
+    cv = constant_velocity(path, speed=1.0)
+    lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    np.testing.assert_allclose(cv.durations, lengths)
+    t = np.linspace(0, cv.duration, 300)
+    speed = np.linalg.norm(cv(t, 1), axis=1)
+    np.testing.assert_allclose(speed, 1.0, rtol=1e-12)
+    np.testing.assert_array_equal(cv(t, 2), 0.0)
+    for b in BACKENDS:
+        q = solve(MinDerivativeProblem(path, lengths, 1), b).trajectory
+        np.testing.assert_allclose(q(t), cv(t), atol=1e-7)
+        np.testing.assert_allclose(q(t, 1), cv(t, 1), atol=1e-6)
+
+
+def test_constant_velocity_drops_repeated_points_and_checks_speed():
+    path = np.array([[0, 0, 0], [0, 0, 0], [2, 0, 0]], dtype=float)
+    assert constant_velocity(path, 2.0).duration == pytest.approx(1.0)
+    with pytest.raises(TrajoptError, match="speed"):
+        constant_velocity(path, 0.0)
+    with pytest.raises(TrajoptError, match=r"\(N, 3\)"):
+        constant_velocity(np.zeros((3, 2)))
+
+
+def test_min_snap_boundary_states():
+    w = np.array([[0, 0, 0], [1, 0, 0], [2, 1, 0]], dtype=float)
+    v0 = np.array([[0.5, 0, 0], [0, 0, 0], [0, 0, 0]])
+    tr = min_snap(w, np.array([1.0, 1.5]), start_derivatives=v0)
+    np.testing.assert_allclose(tr(0.0, 1), [0.5, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(tr(tr.duration, 1), 0.0, atol=1e-9)
+
+
+def test_inequalities_need_a_qp_backend_and_are_respected():
+    p = random_problem(5, m=3, order=4)
+    seg = np.repeat(np.arange(3), 20)
+    tau = np.concatenate([np.linspace(0, T, 20) for T in p.durations])
+    free = solve(p).trajectory
+    peak = np.abs(free(np.linspace(0, free.duration, 2000), 1)[:, 0]).max()
+    lim = 0.8 * peak
+    c = LinearConstraints(seg, tau, np.ones(len(seg), int), np.tile([1.0, 0, 0], (len(seg), 1)), np.full(len(seg), -lim), np.full(len(seg), lim))
+    cp = MinDerivativeProblem(p.waypoints, p.durations, 4, constraints=c)
+    with pytest.raises(TrajoptError, match="closed-form"):
+        solve(cp, "closed_form")
+    a, b = solve(cp, "osqp"), solve(cp, "cvxpy")
+    assert a.cost == pytest.approx(b.cost, rel=1e-5) and a.cost > solve(p).cost
+    vx = np.abs(a.trajectory(np.concatenate([np.linspace(0, T, 20) for T in p.durations]) + np.repeat(a.trajectory.breaks[:-1], 20), 1)[:, 0])
+    assert vx.max() <= lim * (1 + 1e-5)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "words"),
+    [
+        ({"waypoints": np.zeros((3, 2))}, r"waypoints: expected shape \(N, 3\)"),
+        ({"durations": np.ones(3)}, r"durations: expected shape \(2,\)"),
+        ({"durations": np.array([1.0, 0.0])}, r"durations\[1\]"),
+        ({"order": 0}, "order"),
+        ({"start_derivatives": np.zeros((2, 3))}, r"start_derivatives: expected shape \(3, 3\)"),
+        ({"waypoints": np.array([[0, 0, 0], [1, np.inf, 0], [2, 0, 0]])}, "finite"),
+    ],
+)
+def test_problem_checks_input_at_construction(kwargs, words):
+    args = {"waypoints": np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0]], float), "durations": np.ones(2), **kwargs}
+    with pytest.raises(TrajoptError, match=words):
+        MinDerivativeProblem(**args)
+    with pytest.raises(TrajoptError, match="unknown backend"):
+        solve(MinDerivativeProblem(np.array([[0, 0, 0], [1, 0, 0]], float), np.ones(1)), "gurobi")
