@@ -29,9 +29,17 @@ def _trajectory(args: argparse.Namespace) -> int:
     world = load_world(args.map)
     try:
         res = make_trajectory(
-            world, args.kind, method=args.method, speed=args.speed, margin=args.margin,
-            resolution=args.resolution, time_limit=args.time_limit, seed=args.seed,
-            altitude_weight=args.altitude_weight, start=args.start, goal=args.goal,
+            world,
+            args.kind,
+            method=args.method,
+            speed=args.speed,
+            margin=args.margin,
+            resolution=args.resolution,
+            time_limit=args.time_limit,
+            seed=args.seed,
+            altitude_weight=args.altitude_weight,
+            start=args.start,
+            goal=args.goal,
         )
     except NoPathError as exc:
         print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
@@ -44,7 +52,9 @@ def _trajectory(args: argparse.Namespace) -> int:
         print(json.dumps(s))
     else:
         ok = "keeps" if s["keeps_margin"] else "does NOT keep"
-        print(f"{s['kind']} via {s['planner']}: {s['duration']:.2f} s, {s['segments']} segments, "
-              f"peak {s['peak_speed']:.2f} m/s, min clearance {s['min_clearance']:.3f} m ({ok} the "
-              f"{s['margin']:g} m margin) -> {args.csv}")
+        print(
+            f"{s['kind']} via {s['planner']}: {s['duration']:.2f} s, {s['segments']} segments, "
+            f"peak {s['peak_speed']:.2f} m/s, min clearance {s['min_clearance']:.3f} m ({ok} the "
+            f"{s['margin']:g} m margin) -> {args.csv}"
+        )
     return 0

@@ -56,6 +56,10 @@ def make_trajectory(
     shortcut = kind != "constant-velocity"
     p = plan(world, method=method, margin=margin, shortcut=shortcut, **plan_options)
     t0 = time.perf_counter()
-    traj = constant_velocity(p.path, speed) if kind == "constant-velocity" else min_snap(p.path, speed=speed)
+    traj = (
+        constant_velocity(p.path, speed)
+        if kind == "constant-velocity"
+        else min_snap(p.path, speed=speed)
+    )
     gen = time.perf_counter() - t0
     return TrajectoryResult(kind, p, traj, gen, verify_trajectory(world, traj, margin))

@@ -75,6 +75,18 @@ class PiecewisePolynomial:
         object.__setattr__(self, "coeffs", c)
         object.__setattr__(self, "_dcache", {})
 
+    @classmethod
+    def trusted(cls, breaks: np.ndarray, coeffs: np.ndarray) -> PiecewisePolynomial:
+        """Construct from arrays quadlab itself computed (float64, right shapes, finite),
+        skipping the checks; public input goes through the normal constructor."""
+        obj = object.__new__(cls)
+        breaks.flags.writeable = False
+        coeffs.flags.writeable = False
+        object.__setattr__(obj, "breaks", breaks)
+        object.__setattr__(obj, "coeffs", coeffs)
+        object.__setattr__(obj, "_dcache", {})
+        return obj
+
     # ----------------------------------------------------------------- shape
     @property
     def duration(self) -> float:

@@ -12,7 +12,6 @@ from __future__ import annotations
 from math import comb
 
 import numpy as np
-
 from quadlab.maps import CollisionChecker, MarginCheck, World, check_samples
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
@@ -53,7 +52,9 @@ def speed_bound(traj: PiecewisePolynomial, pieces: int = 16) -> np.ndarray:
     return np.linalg.norm(per_axis, axis=2).max(axis=1)
 
 
-def verification_samples(traj: PiecewisePolynomial, spacing: float = 0.01) -> tuple[np.ndarray, float]:
+def verification_samples(
+    traj: PiecewisePolynomial, spacing: float = 0.01
+) -> tuple[np.ndarray, float]:
     """((N,) sample times, dt) with the curve between consecutive samples <= spacing m long."""
     vmax = float(speed_bound(traj).max())
     dt = traj.duration if vmax <= 0 else min(traj.duration, spacing / vmax)

@@ -10,7 +10,19 @@ from quadlab.trajopt.exports import read_crazyflie, read_csv
 
 def test_trajectory_min_snap_exports(tmp_path, capsys):
     csv, cf = tmp_path / "t.csv", tmp_path / "cf.csv"
-    rc = main(["trajectory", "lab_maze_1", "--kind", "min-snap", "--csv", str(csv), "--crazyflie", str(cf), "--json"])
+    rc = main(
+        [
+            "trajectory",
+            "lab_maze_1",
+            "--kind",
+            "min-snap",
+            "--csv",
+            str(csv),
+            "--crazyflie",
+            str(cf),
+            "--json",
+        ]
+    )
     assert rc == 0
     s = json.loads(capsys.readouterr().out)
     assert {"duration", "segments", "generation_time", "peak_speed", "min_clearance"} <= s.keys()
@@ -26,11 +38,22 @@ def test_trajectory_constant_velocity_text(tmp_path, capsys):
 
 
 def test_trajectory_too_long_for_crazyflie_exits_2(tmp_path, capsys):
-    rc = main(["trajectory", "lab_maze_3", "--csv", str(tmp_path / "t.csv"), "--crazyflie", str(tmp_path / "c.csv")])
+    rc = main(
+        [
+            "trajectory",
+            "lab_maze_3",
+            "--csv",
+            str(tmp_path / "t.csv"),
+            "--crazyflie",
+            str(tmp_path / "c.csv"),
+        ]
+    )
     assert rc == 2
     assert "at most 31" in capsys.readouterr().err
 
 
 def test_trajectory_bad_speed_exits_2(tmp_path, capsys):
-    assert main(["trajectory", "lab_maze_1", "--speed", "-1", "--csv", str(tmp_path / "t.csv")]) == 2
+    assert (
+        main(["trajectory", "lab_maze_1", "--speed", "-1", "--csv", str(tmp_path / "t.csv")]) == 2
+    )
     assert capsys.readouterr().err.count("\n") == 1

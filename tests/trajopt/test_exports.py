@@ -6,7 +6,6 @@ import struct
 
 import numpy as np
 import pytest
-
 from quadlab.trajopt import ExportError, constant_velocity, min_snap
 from quadlab.trajopt.exports import (
     CRAZYFLIE_MAX_PIECES,
@@ -29,7 +28,9 @@ def test_csv_round_trip(tmp_path):
     assert table.shape == (n, 18)
     np.testing.assert_allclose(np.diff(table[:, 0]), 1 / 200.0, atol=1e-9)
     t = table[:, 0]
-    for k, cols in enumerate([slice(1, 4), slice(4, 7), slice(7, 10), slice(10, 13), slice(13, 16)]):
+    for k, cols in enumerate(
+        [slice(1, 4), slice(4, 7), slice(7, 10), slice(10, 13), slice(13, 16)]
+    ):
         np.testing.assert_allclose(table[:, cols], tr(t, k), rtol=1e-7, atol=1e-7)
     np.testing.assert_allclose(table[-1, 1:4], WAYPOINTS[-1], atol=1e-8)
     np.testing.assert_allclose(table[-1, 4:16], 0.0, atol=1e-8)
@@ -66,7 +67,9 @@ def test_crazyflie_round_trip_through_cflib_poly4d(tmp_path):
         coef = np.array(piece[:32], dtype=np.float32).reshape(4, 8)
         dur = piece[32]
         tau = np.linspace(0, dur, 25)
-        pos = np.stack([np.polynomial.polynomial.polyval(tau, coef[a].astype(float)) for a in range(3)], axis=1)
+        pos = np.stack(
+            [np.polynomial.polynomial.polyval(tau, coef[a].astype(float)) for a in range(3)], axis=1
+        )
         np.testing.assert_allclose(pos, tr(t_total + tau), atol=2e-4)
         assert dur == pytest.approx(tr.durations[i], rel=1e-6)
         t_total += tr.durations[i]

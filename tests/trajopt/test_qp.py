@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from quadlab.trajopt import (
     BACKENDS,
     LinearConstraints,
@@ -33,7 +32,12 @@ def test_backends_agree(order):
     t = np.linspace(0, ref.trajectory.duration, 500)
     for b, s in sols.items():
         assert s.cost == pytest.approx(ref.cost, rel=1e-6), b
-        np.testing.assert_allclose(s.trajectory(t), ref.trajectory(t), rtol=1e-6, atol=1e-6 * np.abs(ref.trajectory(t)).max())
+        np.testing.assert_allclose(
+            s.trajectory(t),
+            ref.trajectory(t),
+            rtol=1e-6,
+            atol=1e-6 * np.abs(ref.trajectory(t)).max(),
+        )
 
 
 @pytest.mark.parametrize("order", [2, 3, 4])
@@ -44,8 +48,22 @@ def test_continuity_up_to_2r_minus_2_and_interpolation(order):
     inner = s.breaks[1:-1]
     for k in range(2 * order - 1):
         seg = np.searchsorted(s.breaks, inner, side="right") - 1
-        left = np.array([np.polynomial.polynomial.polyval(s.durations[i - 1], np.polynomial.polynomial.polyder(s.coeffs[i - 1, :, :3], k)) for i in seg])
-        right = np.array([np.polynomial.polynomial.polyval(0.0, np.polynomial.polynomial.polyder(s.coeffs[i, :, :3], k)) for i in seg])
+        left = np.array(
+            [
+                np.polynomial.polynomial.polyval(
+                    s.durations[i - 1], np.polynomial.polynomial.polyder(s.coeffs[i - 1, :, :3], k)
+                )
+                for i in seg
+            ]
+        )
+        right = np.array(
+            [
+                np.polynomial.polynomial.polyval(
+                    0.0, np.polynomial.polynomial.polyder(s.coeffs[i, :, :3], k)
+                )
+                for i in seg
+            ]
+        )
         scale = max(1.0, np.abs(left).max())
         np.testing.assert_allclose(left, right, atol=1e-7 * scale, err_msg=f"derivative {k}")
     # rest to rest
@@ -124,13 +142,26 @@ def test_inequalities_need_a_qp_backend_and_are_respected():
     free = solve(p).trajectory
     peak = np.abs(free(np.linspace(0, free.duration, 2000), 1)[:, 0]).max()
     lim = 0.8 * peak
-    c = LinearConstraints(seg, tau, np.ones(len(seg), int), np.tile([1.0, 0, 0], (len(seg), 1)), np.full(len(seg), -lim), np.full(len(seg), lim))
+    c = LinearConstraints(
+        seg,
+        tau,
+        np.ones(len(seg), int),
+        np.tile([1.0, 0, 0], (len(seg), 1)),
+        np.full(len(seg), -lim),
+        np.full(len(seg), lim),
+    )
     cp = MinDerivativeProblem(p.waypoints, p.durations, 4, constraints=c)
     with pytest.raises(TrajoptError, match="closed-form"):
         solve(cp, "closed_form")
     a, b = solve(cp, "osqp"), solve(cp, "cvxpy")
     assert a.cost == pytest.approx(b.cost, rel=1e-5) and a.cost > solve(p).cost
-    vx = np.abs(a.trajectory(np.concatenate([np.linspace(0, T, 20) for T in p.durations]) + np.repeat(a.trajectory.breaks[:-1], 20), 1)[:, 0])
+    vx = np.abs(
+        a.trajectory(
+            np.concatenate([np.linspace(0, T, 20) for T in p.durations])
+            + np.repeat(a.trajectory.breaks[:-1], 20),
+            1,
+        )[:, 0]
+    )
     assert vx.max() <= lim * (1 + 1e-5)
 
 
@@ -146,7 +177,11 @@ def test_inequalities_need_a_qp_backend_and_are_respected():
     ],
 )
 def test_problem_checks_input_at_construction(kwargs, words):
-    args = {"waypoints": np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0]], float), "durations": np.ones(2), **kwargs}
+    args = {
+        "waypoints": np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0]], float),
+        "durations": np.ones(2),
+        **kwargs,
+    }
     with pytest.raises(TrajoptError, match=words):
         MinDerivativeProblem(**args)
     with pytest.raises(TrajoptError, match="unknown backend"):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from quadlab.maps import world_from_dict
 from quadlab.trajopt import PiecewisePolynomial, min_snap
 from quadlab.trajopt.verify import speed_bound, verification_samples, verify_trajectory
@@ -34,7 +33,10 @@ def test_sample_spacing_bounds_the_arc_length():
 
 def test_a_2cm_wall_between_samples_is_caught():
     wall = world_from_dict(
-        {"bounds": {"extents": [0, 4, 0, 2, 0, 2]}, "blocks": [{"extents": [2.0, 2.02, 0, 2, 0, 2]}]}
+        {
+            "bounds": {"extents": [0, 4, 0, 2, 0, 2]},
+            "blocks": [{"extents": [2.0, 2.02, 0, 2, 0, 2]}],
+        }
     )
     tr = min_snap(np.array([[0.5, 1, 1], [3.5, 1, 1]], float), speed=3.0)
     res = verify_trajectory(wall, tr, margin=0.0)

@@ -1,5 +1,9 @@
 """The compiled core of the closed-form backend (numba, cached): a block-tridiagonal solve
-in the free endpoint derivatives, linear in the number of segments."""
+in the free endpoint derivatives, linear in the number of segments.
+
+Written with explicit loops over the small (r - 1) x (r - 1) blocks so that nothing is
+allocated per segment.
+"""
 
 from __future__ import annotations
 
@@ -8,27 +12,28 @@ from numba import njit
 
 
 @njit(cache=True)
-def _inv_spd(a):
-    """Inverse of a small symmetric positive-definite matrix (Gauss-Jordan, no pivoting)."""
+def _inv_spd_into(a, out, work):
+    """out = inverse of the small symmetric positive-definite a (Gauss-Jordan, no pivoting)."""
     n = a.shape[0]
-    m = a.copy()
-    inv = np.eye(n)
-    for c in range(n):
-        p = m[c, c]
+    for i in range(n):
         for j in range(n):
-            m[c, j] /= p
-            inv[c, j] /= p
+            work[i, j] = a[i, j]
+            out[i, j] = 1.0 if i == j else 0.0
+    for c in range(n):
+        p = 1.0 / work[c, c]
+        for j in range(n):
+            work[c, j] *= p
+            out[c, j] *= p
         for r in range(n):
             if r != c:
-                f = m[r, c]
+                f = work[r, c]
                 if f != 0.0:
                     for j in range(n):
-                        m[r, j] -= f * m[c, j]
-                        inv[r, j] -= f * inv[c, j]
-    return inv
+                        work[r, j] -= f * work[c, j]
+                        out[r, j] -= f * out[c, j]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
     """Minimum-derivative trajectory with fixed positions and end derivatives.
 
@@ -41,7 +46,8 @@ def closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
         r: derivative order.
 
     Returns:
-        (coefficients (M, 2r, 3) in powers of local time, cost summed over axes).
+        (coefficients (M, 2r, 4) in powers of local time, the last axis x, y, z and a zero
+        yaw; cost summed over axes).
     """
     m = durations.shape[0]
     n = 2 * r
@@ -54,77 +60,118 @@ def closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
         for a in range(3):
             x[0, k + 1, a] = start_d[k, a]
             x[m, k + 1, a] = end_d[k, a]
+    # tpow[i, k] = T_i^k for k in 0..2r; hs[i] = real-endpoint Hessian of segment i
+    tpow = np.empty((m, n + 1))
     hs = np.empty((m, n, n))
     for i in range(m):
         t = durations[i]
+        tpow[i, 0] = 1.0
+        for k in range(1, n + 1):
+            tpow[i, k] = tpow[i, k - 1] * t
+        base = t / tpow[i, n]  # T^(1 - 2r)
         for p in range(n):
-            for q in range(n):
-                hs[i, p, q] = hd[p, q] * t ** (1 - 2 * r + p % r + q % r)
+            bp = base * tpow[i, p - r if p >= r else p]
+            for q in range(p, n):
+                v = hd[p, q] * bp * tpow[i, q - r if q >= r else q]
+                hs[i, p, q] = v
+                hs[i, q, p] = v
     nf = m - 1
     if b > 0 and nf > 0:
         dg = np.zeros((nf, b, b))
         off = np.zeros((nf, b, b))
-        rhs = np.zeros((nf, b, 3))
-        e = np.zeros((n, 3))
+        y = np.zeros((nf, b, 3))
         for i in range(m):
-            for k in range(r):
-                for a in range(3):
-                    e[k, a] = x[i, k, a]
-                    e[r + k, a] = x[i + 1, k, a]
+            # gradient contribution of the fixed values: g = H_i e_fixed (free entries are 0)
             hi = hs[i]
-            g = hi @ e
             if i >= 1:
-                for p in range(b):
-                    for q in range(b):
-                        dg[i - 1, p, q] += hi[1 + p, 1 + q]
+                for p in range(1, r):
                     for a in range(3):
-                        rhs[i - 1, p, a] -= g[1 + p, a]
+                        g0 = 0.0
+                        for q in range(r):
+                            g0 += hi[p, q] * x[i, q, a] + hi[p, r + q] * x[i + 1, q, a]
+                        y[i - 1, p - 1, a] -= g0
+                    for q in range(b):
+                        dg[i - 1, p - 1, q] += hi[p, 1 + q]
             if i + 1 <= m - 1:
-                for p in range(b):
-                    for q in range(b):
-                        dg[i, p, q] += hi[r + 1 + p, r + 1 + q]
+                for p in range(1, r):
                     for a in range(3):
-                        rhs[i, p, a] -= g[r + 1 + p, a]
-            if i >= 1 and i + 1 <= m - 1:
-                for p in range(b):
+                        g1 = 0.0
+                        for q in range(r):
+                            g1 += hi[r + p, q] * x[i, q, a] + hi[r + p, r + q] * x[i + 1, q, a]
+                        y[i, p - 1, a] -= g1
                     for q in range(b):
-                        off[i - 1, p, q] += hi[1 + p, r + 1 + q]
+                        dg[i, p - 1, q] += hi[r + p, r + 1 + q]
+                if i >= 1:
+                    for p in range(b):
+                        for q in range(b):
+                            off[i - 1, p, q] += hi[1 + p, r + 1 + q]
         # block Thomas (the matrix is symmetric positive definite)
         dinv = np.empty((nf, b, b))
-        y = rhs.copy()
-        dinv[0] = _inv_spd(dg[0])
+        work = np.empty((b, b))
+        lmat = np.empty((b, b))
+        _inv_spd_into(dg[0], dinv[0], work)
         for j in range(1, nf):
-            lmat = off[j - 1].T @ dinv[j - 1]
-            dg[j] -= lmat @ off[j - 1]
-            y[j] -= lmat @ y[j - 1]
-            dinv[j] = _inv_spd(dg[j])
-        f = np.empty((nf, b, 3))
-        f[nf - 1] = dinv[nf - 1] @ y[nf - 1]
-        for j in range(nf - 2, -1, -1):
-            f[j] = dinv[j] @ (y[j] - off[j] @ f[j + 1])
-        for j in range(nf):
-            for k in range(b):
+            # L = off[j-1]^T dinv[j-1]; dg[j] -= L off[j-1]; y[j] -= L y[j-1]
+            for p in range(b):
+                for q in range(b):
+                    s = 0.0
+                    for u in range(b):
+                        s += off[j - 1, u, p] * dinv[j - 1, u, q]
+                    lmat[p, q] = s
+            for p in range(b):
+                for q in range(b):
+                    s = 0.0
+                    for u in range(b):
+                        s += lmat[p, u] * off[j - 1, u, q]
+                    dg[j, p, q] -= s
                 for a in range(3):
-                    x[j + 1, k + 1, a] = f[j, k, a]
-    coeffs = np.empty((m, n, 3))
+                    s = 0.0
+                    for u in range(b):
+                        s += lmat[p, u] * y[j - 1, u, a]
+                    y[j, p, a] -= s
+            _inv_spd_into(dg[j], dinv[j], work)
+        tmp = np.empty((b, 3))
+        for j in range(nf - 1, -1, -1):
+            for p in range(b):
+                for a in range(3):
+                    s = y[j, p, a]
+                    if j < nf - 1:
+                        for u in range(b):
+                            s -= off[j, p, u] * x[j + 2, u + 1, a]
+                    tmp[p, a] = s
+            for p in range(b):
+                for a in range(3):
+                    s = 0.0
+                    for u in range(b):
+                        s += dinv[j, p, u] * tmp[u, a]
+                    x[j + 1, p + 1, a] = s
+    coeffs = np.zeros((m, n, 4))
     cost = 0.0
-    e = np.zeros((n, 3))
-    en = np.zeros((n, 3))
+    e = np.empty((n, 3))
+    en = np.empty((n, 3))
     for i in range(m):
-        t = durations[i]
         for k in range(r):
             for a in range(3):
                 e[k, a] = x[i, k, a]
                 e[r + k, a] = x[i + 1, k, a]
-                en[k, a] = e[k, a] * t**k
-                en[r + k, a] = e[r + k, a] * t**k
-        q = ainv @ en
-        for p in range(n):
-            s = t ** (-p)
+                en[k, a] = e[k, a] * tpow[i, k]
+                en[r + k, a] = e[r + k, a] * tpow[i, k]
+        # rows k < r of the inverse endpoint matrix are 1/k! on the diagonal (q_k = d_k / k!)
+        for p in range(r):
             for a in range(3):
-                coeffs[i, p, a] = q[p, a] * s
-        he = hs[i] @ e
-        for p in range(n):
+                coeffs[i, p, a] = en[p, a] * ainv[p, p] / tpow[i, p]
+        for p in range(r, n):
             for a in range(3):
-                cost += e[p, a] * he[p, a]
+                s = 0.0
+                for q in range(n):
+                    s += ainv[p, q] * en[q, a]
+                coeffs[i, p, a] = s / tpow[i, p]
+        for a in range(3):
+            s = 0.0
+            for p in range(n):
+                ep = e[p, a]
+                s += hs[i, p, p] * ep * ep
+                for q in range(p + 1, n):
+                    s += 2.0 * hs[i, p, q] * ep * e[q, a]
+            cost += s
     return coeffs, cost

@@ -8,6 +8,7 @@ with inequality constraints need a QP backend (OSQP or cvxpy).
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 
 import numpy as np
 from quadlab.trajopt.basis import endpoint_hessian, endpoint_matrix
@@ -17,13 +18,15 @@ from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solution import QPSolution
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
-_AINV: dict[int, np.ndarray] = {}
 
-
+@lru_cache(maxsize=8)
 def _ainv(r: int) -> np.ndarray:
-    if r not in _AINV:
-        _AINV[r] = np.linalg.inv(endpoint_matrix(r))
-    return _AINV[r]
+    return np.linalg.inv(endpoint_matrix(r))
+
+
+@lru_cache(maxsize=8)
+def _hessian(r: int) -> np.ndarray:
+    return np.array(endpoint_hessian(r))
 
 
 def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
@@ -34,16 +37,17 @@ def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
         )
     t0 = time.perf_counter()
     r = problem.order
-    c3, cost = closed_form(
+    coeffs, cost = closed_form(
         problem.durations,
         problem.waypoints,
         problem.start_derivatives,
         problem.end_derivatives,
-        np.asarray(endpoint_hessian(r)),
+        _hessian(r),
         _ainv(r),
         r,
     )
-    coeffs = np.zeros((c3.shape[0], c3.shape[1], 4))
-    coeffs[:, :, :3] = c3
-    traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(problem.durations)]), coeffs)
+    breaks = np.empty(len(problem.durations) + 1)
+    breaks[0] = 0.0
+    np.cumsum(problem.durations, out=breaks[1:])
+    traj = PiecewisePolynomial.trusted(breaks, coeffs)
     return QPSolution(traj, float(cost), "closed_form", time.perf_counter() - t0)

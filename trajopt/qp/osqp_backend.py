@@ -13,14 +13,15 @@ from quadlab.trajopt.qp.solution import QPSolution
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 SETTINGS = {
-    "eps_abs": 1e-7,
-    "eps_rel": 1e-7,
+    "eps_abs": 1e-5,
+    "eps_rel": 1e-5,
     "max_iter": 50000,
     "polishing": True,
     "verbose": False,
 }
-"""OSQP settings: 1e-7 tolerances, then solution polishing (an exact KKT solve on the
-active set), so backends agree to 1e-6 or better; tighter eps stalls ADMM here."""
+"""OSQP settings: 1e-5 tolerances, then solution polishing (an exact KKT solve on the
+active set), so backends agree to 1e-6 or better; tighter eps (1e-7) stalls ADMM at
+N = 100 segments while adding nothing once polishing succeeds."""
 
 
 def trajectory_from_normalised(q: np.ndarray, problem: MinDerivativeProblem) -> PiecewisePolynomial:
@@ -42,6 +43,10 @@ def solve_osqp(problem: MinDerivativeProblem, **settings: object) -> QPSolution:
         qp.P, np.zeros(qp.P.shape[0]), qp.A, qp.lower, qp.upper, **{**SETTINGS, **settings}
     )
     res = solver.solve(raise_error=False)
+    if str(res.info.status) == "solved" and res.info.status_polish != 1:
+        # polishing could not identify the active set: refine by ADMM from the warm start
+        solver.update_settings(eps_abs=1e-9, eps_rel=1e-9)
+        res = solver.solve(raise_error=False)
     status = str(res.info.status)
     if status not in ("solved",):
         raise SolverError(f"OSQP did not solve the trajectory QP: status {status!r}")

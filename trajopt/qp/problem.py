@@ -24,7 +24,7 @@ def _array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarra
     if not ok:
         want = str(tuple("N" if s is None else s for s in shape)).replace("'", "")
         raise TrajoptError(f"{name}: expected shape {want}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise TrajoptError(f"{name}: values must be finite")
     a.flags.writeable = False
     return a
@@ -113,7 +113,7 @@ class MinDerivativeProblem:
         if len(w) < 2:
             raise TrajoptError(f"waypoints: expected at least 2 points, got {len(w)}")
         t = _array("durations", self.durations, (len(w) - 1,))
-        if np.any(t <= 0):
+        if t.min() <= 0:
             i = int(np.argmax(t <= 0))
             raise TrajoptError(f"durations[{i}] = {t[i]}: every segment time must be > 0 s")
         object.__setattr__(self, "waypoints", w)
