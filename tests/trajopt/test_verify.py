@@ -24,7 +24,7 @@ def test_speed_bound_is_an_upper_bound(seed, segments, degree):
 
 def test_sample_spacing_bounds_the_arc_length():
     tr = min_snap(np.array([[0, 0, 1], [2, 1, 1], [3, -1, 2]], float), speed=2.0)
-    t, dt = verification_samples(tr, spacing=0.01)
+    t, _ = verification_samples(tr, spacing=0.01)
     fine = np.linspace(0, tr.duration, 200_001)
     v = np.linalg.norm(tr(fine, 1), axis=1)
     arc = np.concatenate([[0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(fine))])
