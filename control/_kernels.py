@@ -1,0 +1,250 @@
+"""Compiled (numba, cached) rigid-body dynamics, RK4, the SE(3) controller, allocation and
+the simulation loop. Python-facing wrappers live in dynamics.py, controller.py and
+simulator.py; this module only computes.
+
+State vector s (17,): position x (0:3), velocity v (3:6), unit quaternion q = [i, j, k, w]
+(6:10, scalar last), body angular velocity w (10:13), rotor speeds (13:17).
+Vehicle vector p (35,): see VehicleParams.vector: mass 0, g 1, inertia 2:5, k_thrust 5,
+k_moment 6, motor time constant 7, rotor speed min 8 / max 9, body drag 10:13, rotor drag
+k_d 13, k_z 14, rotor positions 15:27 (4 x 3), rotor directions 27:31, thrust scale 31:35.
+Controller vector c: kp 0:3, kd 3:6, kR 6:9, kw 9:12, angular-rate feedforward flag 12,
+then the controller's (nominal) vehicle vector 13:48.
+Reference row r (17,): position 0:3, velocity 3:6, acceleration 6:9, jerk 9:12, snap 12:15,
+yaw 15, yaw rate 16.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+NP = 35  # vehicle vector length
+STATUS_COMPLETED, STATUS_DIVERGED = 0, 1
+
+
+@njit(cache=True, inline="always")
+def quat_to_rot(q):
+    """Rotation matrix of the unit quaternion q = [x, y, z, w]."""
+    x, y, z, w = q[0], q[1], q[2], q[3]
+    r = np.empty((3, 3))
+    r[0, 0] = 1 - 2 * (y * y + z * z)
+    r[0, 1] = 2 * (x * y - z * w)
+    r[0, 2] = 2 * (x * z + y * w)
+    r[1, 0] = 2 * (x * y + z * w)
+    r[1, 1] = 1 - 2 * (x * x + z * z)
+    r[1, 2] = 2 * (y * z - x * w)
+    r[2, 0] = 2 * (x * z - y * w)
+    r[2, 1] = 2 * (y * z + x * w)
+    r[2, 2] = 1 - 2 * (x * x + y * y)
+    return r
+
+
+@njit(cache=True)
+def body_wrench(s, p, wind):
+    """(force (3,) and moment (3,)) in the body frame from rotor speeds, drag and wind."""
+    r = quat_to_rot(s[6:10])
+    va = s[3:6] - wind
+    vb = r.T @ va
+    w = s[10:13]
+    f = np.zeros(3)
+    m = np.zeros(3)
+    kd, kz = p[13], p[14]
+    for i in range(4):
+        om = s[13 + i]
+        rx, ry, rz = p[15 + 3 * i], p[16 + 3 * i], p[17 + 3 * i]
+        # local airspeed at the hub: vb + w x r
+        lx = vb[0] + w[1] * rz - w[2] * ry
+        ly = vb[1] + w[2] * rx - w[0] * rz
+        lz = vb[2] + w[0] * ry - w[1] * rx
+        fx = -om * kd * lx
+        fy = -om * kd * ly
+        fz = p[5] * p[31 + i] * om * om - om * kz * lz
+        f[0] += fx
+        f[1] += fy
+        f[2] += fz
+        m[0] += ry * fz - rz * fy
+        m[1] += rz * fx - rx * fz
+        m[2] += rx * fy - ry * fx + p[27 + i] * p[6] * om * om
+    speed = np.sqrt(vb[0] ** 2 + vb[1] ** 2 + vb[2] ** 2)
+    for a in range(3):
+        f[a] -= speed * p[10 + a] * vb[a]
+    return f, m
+
+
+@njit(cache=True)
+def derivative(s, cmd, p, wind):
+    """ds/dt for rotor-speed commands cmd (4,) (already within the rotor speed limits)."""
+    d = np.empty(17)
+    r = quat_to_rot(s[6:10])
+    f, m = body_wrench(s, p, wind)
+    fw = r @ f
+    mass = p[0]
+    for a in range(3):
+        d[a] = s[3 + a]
+        d[3 + a] = fw[a] / mass
+    d[5] -= p[1]
+    qx, qy, qz, qw = s[6], s[7], s[8], s[9]
+    wx, wy, wz = s[10], s[11], s[12]
+    d[6] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    d[7] = 0.5 * (qw * wy + qz * wx - qx * wz)
+    d[8] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    d[9] = -0.5 * (qx * wx + qy * wy + qz * wz)
+    ix, iy, iz = p[2], p[3], p[4]
+    d[10] = (m[0] - (wy * iz * wz - wz * iy * wy)) / ix
+    d[11] = (m[1] - (wz * ix * wx - wx * iz * wz)) / iy
+    d[12] = (m[2] - (wx * iy * wy - wy * ix * wx)) / iz
+    for i in range(4):
+        d[13 + i] = (cmd[i] - s[13 + i]) / p[7]
+    return d
+
+
+@njit(cache=True)
+def rk4_step(s, cmd, p, wind, dt):
+    """One RK4 step of length dt with the command held; renormalises the quaternion and
+    keeps rotor speeds within their limits."""
+    k1 = derivative(s, cmd, p, wind)
+    k2 = derivative(s + 0.5 * dt * k1, cmd, p, wind)
+    k3 = derivative(s + 0.5 * dt * k2, cmd, p, wind)
+    k4 = derivative(s + dt * k3, cmd, p, wind)
+    out = s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    n = np.sqrt(out[6] ** 2 + out[7] ** 2 + out[8] ** 2 + out[9] ** 2)
+    for i in range(6, 10):
+        out[i] /= n
+    for i in range(13, 17):
+        out[i] = min(max(out[i], p[8]), p[9])
+    return out
+
+
+@njit(cache=True)
+def _max_step(a, b, lo, hi):
+    """Largest alpha in [0, 1] with lo <= a + alpha b <= hi componentwise (a within)."""
+    alpha = 1.0
+    for i in range(a.shape[0]):
+        if b[i] > 1e-15:
+            alpha = min(alpha, (hi - a[i]) / b[i])
+        elif b[i] < -1e-15:
+            alpha = min(alpha, (lo - a[i]) / b[i])
+    return max(alpha, 0.0)
+
+
+@njit(cache=True)
+def allocate(u1, moment, p):
+    """Rotor-speed commands (4,) for collective thrust u1 (N) and body moment (3,).
+
+    When the rotors cannot produce the request, collective thrust is kept first (clipped
+    into what four rotors can give), then roll and pitch moments (scaled down together),
+    then yaw (scaled down); rotor thrusts are never negative.
+    """
+    kt, km = p[5], p[6]
+    fmin, fmax = kt * p[8] ** 2, kt * p[9] ** 2
+    a = np.empty((4, 4))
+    for i in range(4):
+        a[0, i] = 1.0
+        a[1, i] = p[16 + 3 * i]
+        a[2, i] = -p[15 + 3 * i]
+        a[3, i] = km / kt * p[27 + i]
+    ainv = np.linalg.inv(a)
+    u1c = min(max(u1, 4 * fmin), 4 * fmax)
+    base = ainv[:, 0] * u1c
+    rp = ainv[:, 1] * moment[0] + ainv[:, 2] * moment[1]
+    yaw = ainv[:, 3] * moment[2]
+    beta = _max_step(base, rp, fmin, fmax)
+    f = base + beta * rp
+    if beta >= 1.0:
+        f = f + _max_step(f, yaw, fmin, fmax) * yaw
+    cmd = np.empty(4)
+    for i in range(4):
+        cmd[i] = np.sqrt(min(max(f[i], fmin), fmax) / kt)
+    return cmd
+
+
+@njit(cache=True)
+def se3_control(s, ref, c):
+    """The report's geometric controller (eqs. 1-17) -> (rotor-speed commands, u1, moment)."""
+    p = c[13:]
+    mass, g = p[0], p[1]
+    r = quat_to_rot(s[6:10])
+    fdes = np.empty(3)
+    for a in range(3):
+        acc = ref[6 + a] - c[3 + a] * (s[3 + a] - ref[3 + a]) - c[a] * (s[a] - ref[a])
+        fdes[a] = mass * acc
+    fdes[2] += mass * g
+    b3 = r[:, 2]
+    u1 = b3[0] * fdes[0] + b3[1] * fdes[1] + b3[2] * fdes[2]
+    nf = np.sqrt(fdes[0] ** 2 + fdes[1] ** 2 + fdes[2] ** 2)
+    b3d = fdes / nf if nf > 1e-9 else np.array([0.0, 0.0, 1.0])
+    apsi = np.array([np.cos(ref[15]), np.sin(ref[15]), 0.0])
+    b2d = np.cross(b3d, apsi)
+    nb2 = np.sqrt(b2d[0] ** 2 + b2d[1] ** 2 + b2d[2] ** 2)
+    b2d = b2d / nb2 if nb2 > 1e-9 else np.array([0.0, 1.0, 0.0])
+    b1d = np.cross(b2d, b3d)
+    rd = np.empty((3, 3))
+    rd[:, 0] = b1d
+    rd[:, 1] = b2d
+    rd[:, 2] = b3d
+    em = 0.5 * (rd.T @ r - r.T @ rd)
+    er = np.array([em[2, 1], em[0, 2], em[1, 0]])
+    wdes = np.zeros(3)
+    if c[12] != 0.0 and u1 > 1e-6:
+        j = ref[9:12]
+        proj = j[0] * b3d[0] + j[1] * b3d[1] + j[2] * b3d[2]
+        hw = (mass / u1) * (j - proj * b3d)
+        wdes[0] = -(hw[0] * b2d[0] + hw[1] * b2d[1] + hw[2] * b2d[2])
+        wdes[1] = hw[0] * b1d[0] + hw[1] * b1d[1] + hw[2] * b1d[2]
+    wdes[2] = ref[16] * b3d[2]
+    w = s[10:13]
+    inertia = np.array([p[2], p[3], p[4]])
+    m = np.empty(3)
+    iw = inertia * w
+    gyro = np.cross(w, iw)
+    for a in range(3):
+        m[a] = inertia[a] * (-c[6 + a] * er[a] - c[9 + a] * (w[a] - wdes[a])) + gyro[a]
+    return allocate(u1, m, p), u1, m
+
+
+@njit(cache=True)
+def simulate_loop(s0, refs, c, p, winds, noise, latency, dt, substeps, vmax):
+    """Fly the reference rows refs (N, 17), one per control period of dt * substeps.
+
+    Args:
+        s0: (17,) initial state. refs: (N, 17). c: controller vector. p: plant vector.
+        winds: (N, 3) wind velocity per control period, m/s. noise: (N, 13) noise added
+            to the measured state (x, v, q, w). latency: control periods of measurement
+            delay. dt: physics step, s. substeps: physics steps per control period.
+        vmax: speed (m/s) above which the run counts as diverged.
+
+    Returns:
+        (states (N + 1, 17), commands (N, 4), periods completed, status code).
+    """
+    n = refs.shape[0]
+    states = np.empty((n + 1, 17))
+    cmds = np.zeros((n, 4))
+    states[0] = s0
+    s = s0.copy()
+    status = STATUS_COMPLETED
+    done = n
+    for k in range(n):
+        meas = states[max(k - latency, 0)].copy()
+        for i in range(13):
+            meas[i] += noise[k, i]
+        qn = np.sqrt(meas[6] ** 2 + meas[7] ** 2 + meas[8] ** 2 + meas[9] ** 2)
+        for i in range(6, 10):
+            meas[i] /= qn
+        cmd, _, _ = se3_control(meas, refs[k], c)
+        for i in range(4):
+            cmd[i] = min(max(cmd[i], p[8]), p[9])
+        cmds[k] = cmd
+        for _ in range(substeps):
+            s = rk4_step(s, cmd, p, winds[k], dt)
+        states[k + 1] = s
+        finite = True
+        for i in range(17):
+            if not np.isfinite(s[i]):
+                finite = False
+        r22 = 1 - 2 * (s[6] ** 2 + s[7] ** 2)
+        speed = np.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2)
+        if not finite or r22 < 0.0 or speed > vmax:
+            status = STATUS_DIVERGED
+            done = k + 1
+            break
+    return states[: done + 1], cmds[:done], done, status

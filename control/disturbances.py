@@ -1,0 +1,76 @@
+"""Disturbances and faults for simulated flights, all seeded and reproducible."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadlab.control.errors import ControlError
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """What the simulated world does to the vehicle (defaults: nothing).
+
+    Attributes:
+        wind: (3,) constant wind velocity, m/s (acts through drag).
+        gust_std: standard deviation of gusts, m/s (a first-order Gauss-Markov process).
+        gust_time_constant: correlation time of gusts, s.
+        mass_error: fractional error of the true mass against the controller's model
+            (0.1: the vehicle is 10 % heavier than the controller thinks).
+        thrust_scale: (4,) per-rotor thrust factor, e.g. (1, 1, 0.85, 1) for a weak motor.
+        position_noise, velocity_noise, attitude_noise, rate_noise: standard deviations of
+            the measured state (m, m/s, rad, rad/s).
+        latency: measurement delay, s (rounded to control periods).
+        seed: random seed for gusts and noise.
+    """
+
+    wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gust_std: float = 0.0
+    gust_time_constant: float = 1.0
+    mass_error: float = 0.0
+    thrust_scale: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+    attitude_noise: float = 0.0
+    rate_noise: float = 0.0
+    latency: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if len(self.wind) != 3 or not np.all(np.isfinite(self.wind)):
+            raise ControlError(f"disturbances.wind: expected 3 finite numbers, got {self.wind!r}")
+        if len(self.thrust_scale) != 4 or not all(0 <= s <= 2 for s in self.thrust_scale):
+            raise ControlError(f"disturbances.thrust_scale: expected 4 numbers in [0, 2], got {self.thrust_scale!r}")
+        if not -0.9 < self.mass_error < 5:
+            raise ControlError(f"disturbances.mass_error must be in (-0.9, 5), got {self.mass_error}")
+        for f in ("gust_std", "position_noise", "velocity_noise", "attitude_noise", "rate_noise", "latency"):
+            v = getattr(self, f)
+            if not (np.isfinite(v) and v >= 0):
+                raise ControlError(f"disturbances.{f} must be a finite number >= 0, got {v}")
+        if not (np.isfinite(self.gust_time_constant) and self.gust_time_constant > 0):
+            raise ControlError("disturbances.gust_time_constant must be > 0 s")
+
+    def wind_series(self, n: int, dt: float) -> np.ndarray:
+        """(n, 3) wind velocity per control period, m/s."""
+        w = np.tile(np.asarray(self.wind, dtype=float), (n, 1))
+        if self.gust_std > 0:
+            rng = np.random.default_rng([self.seed, 1])
+            a = np.exp(-dt / self.gust_time_constant)
+            g = np.zeros(3)
+            shocks = rng.normal(0.0, self.gust_std * np.sqrt(1 - a * a), (n, 3))
+            for k in range(n):
+                g = a * g + shocks[k]
+                w[k] += g
+        return w
+
+    def noise_series(self, n: int) -> np.ndarray:
+        """(n, 13) additive noise on the measured (x, v, q, w)."""
+        rng = np.random.default_rng([self.seed, 2])
+        out = np.zeros((n, 13))
+        out[:, 0:3] = rng.normal(0.0, self.position_noise, (n, 3)) if self.position_noise else 0.0
+        out[:, 3:6] = rng.normal(0.0, self.velocity_noise, (n, 3)) if self.velocity_noise else 0.0
+        out[:, 6:9] = rng.normal(0.0, self.attitude_noise / 2, (n, 3)) if self.attitude_noise else 0.0
+        out[:, 10:13] = rng.normal(0.0, self.rate_noise, (n, 3)) if self.rate_noise else 0.0
+        return out

@@ -1,0 +1,146 @@
+"""Vehicle parameters: the Crazyflie 2.0 by default, others from a JSON file.
+
+Sources of the Crazyflie figures (as RotorPy publishes them for its Crazyflie model):
+mass, inertia, arm and the thrust / yaw-moment coefficients from Forster, "System
+Identification of the Crazyflie 2.0 Nano Quadrocopter" (ETH, 2015) and Bitcraze's thrust
+measurements (14.5 g of thrust per rotor at 2500 rad/s); the motor time constant from
+Eschmann et al., "Data-Driven System Identification of Quadrotors Subject to Motor Delays"
+(2024); rotor drag and induced-inflow coefficients from RotorPy's Crazyflie file.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from quadlab.control.errors import ControlError
+
+GRAVITY = 9.81
+"""m/s^2, as RotorPy and the course simulator use."""
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """A quadrotor in X configuration (SI units).
+
+    Attributes:
+        mass: kg (Crazyflie 2.0: 0.030).
+        inertia: (Ixx, Iyy, Izz), kg m^2 (1.43e-5, 1.43e-5, 2.89e-5).
+        arm: centre-to-rotor distance, m (0.043); rotors at +-45 degrees.
+        k_thrust: rotor thrust = k_thrust w^2, N/(rad/s)^2 (2.3e-8).
+        k_moment: rotor yaw moment = k_moment w^2, N m/(rad/s)^2 (7.8e-10).
+        rotor_speed_min, rotor_speed_max: rad/s (0, 2500).
+        motor_time_constant: first-order motor lag, s (0.072 s, Eschmann et al. 2024).
+        rotor_directions: yaw-moment sign of rotors 1..4 (1, -1, 1, -1); rotor i sits at
+            arm * (cos, sin)(45 deg - 90 deg * (i - 1)), i.e. front-left first going clockwise.
+        drag: whether aerodynamic drag acts (rotor drag and parasitic drag below).
+        rotor_drag: (k_d, k_d, k_z) rotor drag / induced inflow, kg/rad
+            (10.2506e-7, 10.2506e-7, 7.553e-7).
+        body_drag: parasitic drag (c_Dx, c_Dy, c_Dz), N/(m/s)^2 (0 for the Crazyflie).
+    """
+
+    mass: float = 0.030
+    inertia: tuple[float, float, float] = (1.43e-5, 1.43e-5, 2.89e-5)
+    arm: float = 0.043
+    k_thrust: float = 2.3e-8
+    k_moment: float = 7.8e-10
+    rotor_speed_min: float = 0.0
+    rotor_speed_max: float = 2500.0
+    motor_time_constant: float = 0.072
+    rotor_directions: tuple[float, float, float, float] = (1.0, -1.0, 1.0, -1.0)
+    drag: bool = True
+    rotor_drag: tuple[float, float, float] = (10.2506e-7, 10.2506e-7, 7.553e-7)
+    body_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = field(default="crazyflie2", compare=False)
+
+    def __post_init__(self) -> None:
+        for f in ("mass", "arm", "k_thrust", "k_moment", "rotor_speed_max", "motor_time_constant"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ControlError(f"vehicle {self.name}: {f} must be a positive number, got {v!r}")
+        if len(self.inertia) != 3 or not all(np.isfinite(i) and i > 0 for i in self.inertia):
+            raise ControlError(f"vehicle {self.name}: inertia must be 3 positive numbers, got {self.inertia!r}")
+        if not (0 <= self.rotor_speed_min < self.rotor_speed_max):
+            raise ControlError(f"vehicle {self.name}: need 0 <= rotor_speed_min < rotor_speed_max")
+        for f in ("rotor_drag", "body_drag"):
+            v = getattr(self, f)
+            if len(v) != 3 or not all(np.isfinite(x) and x >= 0 for x in v):
+                raise ControlError(f"vehicle {self.name}: {f} must be 3 numbers >= 0, got {v!r}")
+        if len(self.rotor_directions) != 4 or any(d not in (1, -1) for d in self.rotor_directions):
+            raise ControlError(f"vehicle {self.name}: rotor_directions must be four of +1/-1")
+
+    @property
+    def rotor_positions(self) -> np.ndarray:
+        """(4, 3) rotor hub positions in the body frame, m."""
+        c = self.arm / np.sqrt(2.0)
+        return np.array([[c, c, 0.0], [c, -c, 0.0], [-c, -c, 0.0], [-c, c, 0.0]])
+
+    @property
+    def max_thrust(self) -> float:
+        """Collective thrust at full rotor speed, N."""
+        return 4.0 * self.k_thrust * self.rotor_speed_max**2
+
+    @property
+    def max_acceleration(self) -> float:
+        """Largest collective thrust per unit mass, m/s^2 (19.17 for the Crazyflie)."""
+        return self.max_thrust / self.mass
+
+    @property
+    def hover_rotor_speed(self) -> float:
+        """Rotor speed that holds the weight, rad/s."""
+        return float(np.sqrt(self.mass * GRAVITY / (4.0 * self.k_thrust)))
+
+    def allocation_matrix(self) -> np.ndarray:
+        """(4, 4) A with [thrust, Mx, My, Mz] = A @ rotor thrusts."""
+        r = self.rotor_positions
+        k = self.k_moment / self.k_thrust
+        return np.vstack([np.ones(4), r[:, 1], -r[:, 0], k * np.asarray(self.rotor_directions)])
+
+    def with_changes(self, **changes: object) -> VehicleParams:
+        """A copy with some fields changed (e.g. a mass error)."""
+        return VehicleParams(**{**asdict(self), **changes})
+
+    def vector(self, thrust_scale: np.ndarray | None = None) -> np.ndarray:
+        """The flat float64 layout the compiled dynamics use (see control._kernels)."""
+        s = np.ones(4) if thrust_scale is None else np.asarray(thrust_scale, dtype=float)
+        drag = 1.0 if self.drag else 0.0
+        return np.concatenate(
+            [
+                [self.mass, GRAVITY, *self.inertia, self.k_thrust, self.k_moment],
+                [self.motor_time_constant, self.rotor_speed_min, self.rotor_speed_max],
+                np.asarray(self.body_drag) * drag,
+                [self.rotor_drag[0] * drag, self.rotor_drag[2] * drag],
+                self.rotor_positions.ravel(),
+                np.asarray(self.rotor_directions, dtype=float),
+                s,
+            ]
+        )
+
+
+CRAZYFLIE = VehicleParams()
+"""The Crazyflie 2.0 the lab flies."""
+
+
+def load_vehicle(path: str | Path) -> VehicleParams:
+    """Read VehicleParams from a JSON object whose keys are the dataclass fields."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ControlError(f"{p}: cannot read vehicle parameters ({exc})") from None
+    if not isinstance(doc, dict):
+        raise ControlError(f"{p}: expected a JSON object of vehicle parameters")
+    known = {f.name for f in fields(VehicleParams)}
+    unknown = set(doc) - known
+    if unknown:
+        raise ControlError(f"{p}: unknown vehicle fields {sorted(unknown)} (known: {sorted(known)})")
+    for k in ("inertia", "rotor_directions", "rotor_drag", "body_drag"):
+        if k in doc:
+            doc[k] = tuple(doc[k])
+    try:
+        return VehicleParams(**{"name": p.stem, **doc})
+    except ControlError as exc:
+        raise ControlError(f"{p}: {exc}") from None
