@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from quadlab.control import _kernels as K
 from quadlab.control.errors import ControlError
 from quadlab.control.gains import Gains, report_gains
@@ -36,9 +35,13 @@ class ControlCommand:
 
 def flat_row(f: FlatOutputs) -> np.ndarray:
     """(17,) reference row of flat outputs (layout in control._kernels)."""
-    row = np.concatenate([f.x, f.x_dot, f.x_ddot, f.x_dddot, f.x_ddddot, [f.yaw, f.yaw_dot]]).astype(float)
+    row = np.concatenate(
+        [f.x, f.x_dot, f.x_ddot, f.x_dddot, f.x_ddddot, [f.yaw, f.yaw_dot]]
+    ).astype(float)
     if row.shape != (17,) or not np.all(np.isfinite(row)):
-        raise ControlError(f"reference flat outputs must be finite (3,) vectors, got {row.tolist()}")
+        raise ControlError(
+            f"reference flat outputs must be finite (3,) vectors, got {row.tolist()}"
+        )
     return row
 
 
@@ -51,12 +54,18 @@ class SE3Controller:
         angular_feedforward: use w_des from the reference jerk (the report's e_w).
     """
 
-    def __init__(self, vehicle: VehicleParams = CRAZYFLIE, gains: Gains | None = None,
-                 angular_feedforward: bool = True) -> None:
+    def __init__(
+        self,
+        vehicle: VehicleParams = CRAZYFLIE,
+        gains: Gains | None = None,
+        angular_feedforward: bool = True,
+    ) -> None:
         self.vehicle = vehicle
         self.gains = gains or report_gains()
         self.angular_feedforward = angular_feedforward
-        self._c = np.concatenate([self.gains.vector(), [1.0 if angular_feedforward else 0.0], vehicle.vector()])
+        self._c = np.concatenate(
+            [self.gains.vector(), [1.0 if angular_feedforward else 0.0], vehicle.vector()]
+        )
 
     @property
     def vector(self) -> np.ndarray:

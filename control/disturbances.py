@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from quadlab.control.errors import ControlError
 
 
@@ -42,10 +41,21 @@ class Disturbances:
         if len(self.wind) != 3 or not np.all(np.isfinite(self.wind)):
             raise ControlError(f"disturbances.wind: expected 3 finite numbers, got {self.wind!r}")
         if len(self.thrust_scale) != 4 or not all(0 <= s <= 2 for s in self.thrust_scale):
-            raise ControlError(f"disturbances.thrust_scale: expected 4 numbers in [0, 2], got {self.thrust_scale!r}")
+            raise ControlError(
+                f"disturbances.thrust_scale: expected 4 numbers in [0, 2], got {self.thrust_scale!r}"
+            )
         if not -0.9 < self.mass_error < 5:
-            raise ControlError(f"disturbances.mass_error must be in (-0.9, 5), got {self.mass_error}")
-        for f in ("gust_std", "position_noise", "velocity_noise", "attitude_noise", "rate_noise", "latency"):
+            raise ControlError(
+                f"disturbances.mass_error must be in (-0.9, 5), got {self.mass_error}"
+            )
+        for f in (
+            "gust_std",
+            "position_noise",
+            "velocity_noise",
+            "attitude_noise",
+            "rate_noise",
+            "latency",
+        ):
             v = getattr(self, f)
             if not (np.isfinite(v) and v >= 0):
                 raise ControlError(f"disturbances.{f} must be a finite number >= 0, got {v}")
@@ -71,6 +81,8 @@ class Disturbances:
         out = np.zeros((n, 13))
         out[:, 0:3] = rng.normal(0.0, self.position_noise, (n, 3)) if self.position_noise else 0.0
         out[:, 3:6] = rng.normal(0.0, self.velocity_noise, (n, 3)) if self.velocity_noise else 0.0
-        out[:, 6:9] = rng.normal(0.0, self.attitude_noise / 2, (n, 3)) if self.attitude_noise else 0.0
+        out[:, 6:9] = (
+            rng.normal(0.0, self.attitude_noise / 2, (n, 3)) if self.attitude_noise else 0.0
+        )
         out[:, 10:13] = rng.normal(0.0, self.rate_noise, (n, 3)) if self.rate_noise else 0.0
         return out

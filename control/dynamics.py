@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-
 from quadlab.control import _kernels as K
 from quadlab.control.errors import ControlError
 from quadlab.control.state import State
@@ -21,7 +20,9 @@ class Quadrotor:
         thrust_scale: (4,) per-rotor thrust factor (1 = nominal; 0.8 = a weak motor).
     """
 
-    def __init__(self, vehicle: VehicleParams = CRAZYFLIE, thrust_scale: np.ndarray | None = None) -> None:
+    def __init__(
+        self, vehicle: VehicleParams = CRAZYFLIE, thrust_scale: np.ndarray | None = None
+    ) -> None:
         self.vehicle = vehicle
         self._p = vehicle.vector(thrust_scale)
 
@@ -30,12 +31,20 @@ class Quadrotor:
         """The vehicle vector the compiled code uses."""
         return self._p
 
-    def derivative(self, state: State, cmd: np.ndarray, wind: np.ndarray | None = None) -> np.ndarray:
+    def derivative(
+        self, state: State, cmd: np.ndarray, wind: np.ndarray | None = None
+    ) -> np.ndarray:
         """(17,) time derivative of the packed state."""
-        c = np.clip(np.asarray(cmd, dtype=float), self.vehicle.rotor_speed_min, self.vehicle.rotor_speed_max)
-        return K.derivative(state.pack(), c, self._p, np.zeros(3) if wind is None else np.asarray(wind, float))
+        c = np.clip(
+            np.asarray(cmd, dtype=float), self.vehicle.rotor_speed_min, self.vehicle.rotor_speed_max
+        )
+        return K.derivative(
+            state.pack(), c, self._p, np.zeros(3) if wind is None else np.asarray(wind, float)
+        )
 
-    def step(self, state: State, cmd: np.ndarray, dt: float, wind: np.ndarray | None = None) -> State:
+    def step(
+        self, state: State, cmd: np.ndarray, dt: float, wind: np.ndarray | None = None
+    ) -> State:
         """State after dt seconds (one RK4 step) with rotor-speed commands cmd (4,) rad/s."""
         if not (np.isfinite(dt) and 0 < dt <= 0.05):
             raise ControlError(f"step size dt must be in (0, 0.05] s, got {dt}")

@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from quadlab.control.errors import ControlError
 
 
@@ -31,7 +30,9 @@ class Gains:
         for name in ("kp", "kd", "kR", "kw"):
             a = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (3,)).copy()
             if not np.all(np.isfinite(a)) or np.any(a < 0):
-                raise ControlError(f"gains.{name}: expected 3 finite numbers >= 0, got {a.tolist()}")
+                raise ControlError(
+                    f"gains.{name}: expected 3 finite numbers >= 0, got {a.tolist()}"
+                )
             object.__setattr__(self, name, a)
 
     def vector(self) -> np.ndarray:
@@ -48,7 +49,12 @@ def report_gains(
     kw: float = 57.0,
 ) -> Gains:
     """Gains from the report's second-order design (see the module docstring)."""
-    for name, v in (("settling_time", settling_time), ("damping", damping), ("kp_derate", kp_derate), ("kd_derate", kd_derate)):
+    for name, v in (
+        ("settling_time", settling_time),
+        ("damping", damping),
+        ("kp_derate", kp_derate),
+        ("kd_derate", kd_derate),
+    ):
         if not (np.isfinite(v) and v > 0):
             raise ControlError(f"{name} must be a positive number, got {v}")
     wn = 2.0 * np.pi / settling_time
@@ -59,4 +65,6 @@ def report_gains(
 
 def rotorpy_gains() -> Gains:
     """RotorPy SE3Control's default gains (position 6.5/6.5/15 and 4/4/9; attitude 310, 57)."""
-    return Gains(np.array([6.5, 6.5, 15.0]), np.array([4.0, 4.0, 9.0]), np.full(3, 310.0), np.full(3, 57.0))
+    return Gains(
+        np.array([6.5, 6.5, 15.0]), np.array([4.0, 4.0, 9.0]), np.full(3, 310.0), np.full(3, 57.0)
+    )

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
 from quadlab.control import _kernels as K
 from quadlab.control.controller import SE3Controller, flat_row
 from quadlab.control.disturbances import Disturbances
@@ -113,7 +112,11 @@ def reference_rows(trajectory: Any, times: np.ndarray) -> np.ndarray:
         for t in times:
             d = trajectory.update(float(t))
             try:
-                rows.append(np.concatenate([np.asarray(d[k], float) for k in keys] + [[d["yaw"], d["yaw_dot"]]]))
+                rows.append(
+                    np.concatenate(
+                        [np.asarray(d[k], float) for k in keys] + [[d["yaw"], d["yaw_dot"]]]
+                    )
+                )
             except KeyError as exc:
                 raise ControlError(f"trajectory.update({t}) has no flat output {exc}") from None
         rows = np.array(rows)
@@ -187,13 +190,26 @@ def simulate(
     t0 = time.perf_counter()
     dist = disturbances or Disturbances()
     ctrl = controller or SE3Controller(vehicle)
-    if not (np.isfinite(control_rate) and control_rate > 0 and np.isfinite(physics_rate) and physics_rate > 0):
-        raise ControlError(f"rates must be positive, got physics {physics_rate} Hz, control {control_rate} Hz")
+    if not (
+        np.isfinite(control_rate)
+        and control_rate > 0
+        and np.isfinite(physics_rate)
+        and physics_rate > 0
+    ):
+        raise ControlError(
+            f"rates must be positive, got physics {physics_rate} Hz, control {control_rate} Hz"
+        )
     substeps = int(round(physics_rate / control_rate))
     if substeps < 1 or abs(substeps * control_rate - physics_rate) > 1e-6 * physics_rate:
-        raise ControlError(f"physics_rate {physics_rate} must be a multiple of control_rate {control_rate}")
+        raise ControlError(
+            f"physics_rate {physics_rate} must be a multiple of control_rate {control_rate}"
+        )
     dt = 1.0 / physics_rate
-    fastest = max(1.0 / vehicle.motor_time_constant, float(ctrl.gains.kw.max()), float(np.sqrt(ctrl.gains.kR.max())))
+    fastest = max(
+        1.0 / vehicle.motor_time_constant,
+        float(ctrl.gains.kw.max()),
+        float(np.sqrt(ctrl.gains.kR.max())),
+    )
     if dt * fastest > 1.0 or 1.0 / control_rate * float(ctrl.gains.kw.max()) > 1.5:
         raise ControlError(
             f"step size {dt:.4g} s (physics {physics_rate:g} Hz, control {control_rate:g} Hz) is too "
@@ -215,8 +231,16 @@ def simulate(
     p = plant.vector(np.asarray(dist.thrust_scale, dtype=float))
     latency = int(round(dist.latency * control_rate))
     states, cmds, done, code = K.simulate_loop(
-        initial_state.pack(), refs[:-1], ctrl.vector, p,
-        dist.wind_series(n, 1.0 / control_rate), dist.noise_series(n), latency, dt, substeps, RUNAWAY_SPEED,
+        initial_state.pack(),
+        refs[:-1],
+        ctrl.vector,
+        p,
+        dist.wind_series(n, 1.0 / control_rate),
+        dist.noise_series(n),
+        latency,
+        dt,
+        substeps,
+        RUNAWAY_SPEED,
     )
     t = times[: done + 1]
     refs = refs[: done + 1]
@@ -229,14 +253,31 @@ def simulate(
             collision_time = float(t[contact + 1]) if contact + 1 < len(t) else float(t[-1])
             keep = contact + 2
             t, states, refs, cmds = t[:keep], states[:keep], refs[:keep], cmds[: keep - 1]
-    goal = refs[-1, 0:3] if status != "completed" else reference_rows(trajectory, np.array([tf]))[0, 0:3]
+    goal = (
+        refs[-1, 0:3]
+        if status != "completed"
+        else reference_rows(trajectory, np.array([tf]))[0, 0:3]
+    )
     ftime = _flight_time(t, states[:, 0:3], goal)
     reached = status == "completed" and not np.isnan(ftime)
     if status == "completed" and not reached:
         status = "timed_out"
     return FlightLog(
-        t, states, cmds, refs, status, bool(reached), ftime, min_clear, collision_time,
+        t,
+        states,
+        cmds,
+        refs,
+        status,
+        bool(reached),
+        ftime,
+        min_clear,
+        collision_time,
         time.perf_counter() - t0,
-        {"physics_rate": physics_rate, "control_rate": control_rate, "robot_radius": robot_radius,
-         "disturbances": dist, "vehicle": vehicle.name},
+        {
+            "physics_rate": physics_rate,
+            "control_rate": control_rate,
+            "robot_radius": robot_radius,
+            "disturbances": dist,
+            "vehicle": vehicle.name,
+        },
     )

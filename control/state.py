@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from quadlab.control.errors import ControlError
 
 
@@ -57,4 +56,6 @@ class State:
             if not np.all(np.isfinite(a)):
                 raise ControlError(f"state.{name}: non-finite value {a.tolist()}")
         if abs(np.linalg.norm(self.q) - 1.0) > 1e-6:
-            raise ControlError(f"state.q: not a unit quaternion (norm {np.linalg.norm(self.q):.6f})")
+            raise ControlError(
+                f"state.q: not a unit quaternion (norm {np.linalg.norm(self.q):.6f})"
+            )

@@ -15,7 +15,6 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
-
 from quadlab.control.errors import ControlError
 
 GRAVITY = 9.81
@@ -62,7 +61,9 @@ class VehicleParams:
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise ControlError(f"vehicle {self.name}: {f} must be a positive number, got {v!r}")
         if len(self.inertia) != 3 or not all(np.isfinite(i) and i > 0 for i in self.inertia):
-            raise ControlError(f"vehicle {self.name}: inertia must be 3 positive numbers, got {self.inertia!r}")
+            raise ControlError(
+                f"vehicle {self.name}: inertia must be 3 positive numbers, got {self.inertia!r}"
+            )
         if not (0 <= self.rotor_speed_min < self.rotor_speed_max):
             raise ControlError(f"vehicle {self.name}: need 0 <= rotor_speed_min < rotor_speed_max")
         for f in ("rotor_drag", "body_drag"):
@@ -136,7 +137,9 @@ def load_vehicle(path: str | Path) -> VehicleParams:
     known = {f.name for f in fields(VehicleParams)}
     unknown = set(doc) - known
     if unknown:
-        raise ControlError(f"{p}: unknown vehicle fields {sorted(unknown)} (known: {sorted(known)})")
+        raise ControlError(
+            f"{p}: unknown vehicle fields {sorted(unknown)} (known: {sorted(known)})"
+        )
     for k in ("inertia", "rotor_directions", "rotor_drag", "body_drag"):
         if k in doc:
             doc[k] = tuple(doc[k])

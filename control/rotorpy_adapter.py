@@ -1,0 +1,104 @@
+"""The one place quadlab speaks RotorPy's dicts (states, controls, vehicle parameters).
+
+RotorPy's state dict has keys ``x, v, q ([i, j, k, w]), w, wind, rotor_speeds``; its
+controllers return ``{"cmd_motor_speeds": ...}`` from ``update(t, state, flat_output)``;
+its vehicles take a ``quad_params`` dict. Trajectories go the other way through
+``quadlab.trajopt.flightsim_adapter.FlightsimTrajectory``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from quadlab.control.controller import SE3Controller
+from quadlab.control.state import State
+from quadlab.control.vehicle import VehicleParams
+from quadlab.trajopt import FlatOutputs
+
+
+def rotorpy_params(vehicle: VehicleParams) -> dict[str, Any]:
+    """RotorPy ``quad_params`` for the same vehicle (rotor i at the same body position)."""
+    r = vehicle.rotor_positions
+    drag = 1.0 if vehicle.drag else 0.0
+    return {
+        "mass": vehicle.mass,
+        "Ixx": vehicle.inertia[0],
+        "Iyy": vehicle.inertia[1],
+        "Izz": vehicle.inertia[2],
+        "Ixy": 0.0,
+        "Iyz": 0.0,
+        "Ixz": 0.0,
+        "num_rotors": 4,
+        "rotor_pos": {f"r{i + 1}": r[i] for i in range(4)},
+        "rotor_directions": np.asarray(vehicle.rotor_directions, dtype=float),
+        "rI": np.zeros(3),
+        "c_Dx": vehicle.body_drag[0] * drag,
+        "c_Dy": vehicle.body_drag[1] * drag,
+        "c_Dz": vehicle.body_drag[2] * drag,
+        "k_eta": vehicle.k_thrust,
+        "k_m": vehicle.k_moment,
+        "k_d": vehicle.rotor_drag[0] * drag,
+        "k_z": vehicle.rotor_drag[2] * drag,
+        "k_h": 0.0,
+        "k_flap": 0.0,
+        "tau_m": vehicle.motor_time_constant,
+        "rotor_speed_min": vehicle.rotor_speed_min,
+        "rotor_speed_max": vehicle.rotor_speed_max,
+        "motor_noise_std": 0.0,
+        "k_w": 1.0,
+        "k_v": 10.0,
+        "kp_att": 310.0,
+        "kd_att": 57.0,
+    }
+
+
+def state_to_dict(s: State, wind: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """A quadlab State as RotorPy's state dict."""
+    return {
+        "x": s.x.copy(),
+        "v": s.v.copy(),
+        "q": s.q.copy(),
+        "w": s.w.copy(),
+        "wind": np.zeros(3) if wind is None else np.asarray(wind, float),
+        "rotor_speeds": s.rotor_speeds.copy(),
+    }
+
+
+def state_from_dict(d: dict[str, Any]) -> State:
+    """RotorPy's state dict as a quadlab State."""
+    return State(
+        *(np.asarray(d[k], dtype=float).copy() for k in ("x", "v", "q", "w", "rotor_speeds"))
+    )
+
+
+def flat_from_dict(d: dict[str, Any]) -> FlatOutputs:
+    """RotorPy / flightsim flat-output dict as FlatOutputs."""
+    return FlatOutputs(
+        *(np.asarray(d[k], float) for k in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")),
+        float(d["yaw"]),
+        float(d["yaw_dot"]),
+    )
+
+
+class RotorPyController:
+    """quadlab's SE3Controller with RotorPy's controller interface, for RotorPy's loop."""
+
+    def __init__(self, controller: SE3Controller) -> None:
+        self.controller = controller
+
+    def update(
+        self, t: float, state: dict[str, Any], flat_output: dict[str, Any]
+    ) -> dict[str, Any]:
+        """RotorPy's call: returns {"cmd_motor_speeds", "cmd_thrust", "cmd_moment", ...}."""
+        c = self.controller.update(t, state_from_dict(state), flat_from_dict(flat_output))
+        return {
+            "cmd_motor_speeds": c.rotor_speeds,
+            "cmd_thrust": c.thrust,
+            "cmd_moment": c.moment,
+            "cmd_q": np.array([0.0, 0.0, 0.0, 1.0]),
+            "cmd_w": np.zeros(3),
+            "cmd_v": np.zeros(3),
+            "cmd_acc": np.zeros(3),
+            "cmd_motor_thrusts": self.controller.vehicle.k_thrust * c.rotor_speeds**2,
+        }

@@ -1,0 +1,114 @@
+"""The simulator: statuses, collisions between steps, disturbances, batch, step responses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from quadlab.control import ControlError, Disturbances, SE3Controller, simulate
+from quadlab.control.step_response import StepReference, step_metrics, step_response
+from quadlab.maps import load_world, world_from_dict
+from quadlab.planners import plan
+from quadlab.trajopt import constant_velocity, min_snap
+
+
+def test_lab_leg_flies_and_reports(shared_map):
+    w = load_world("lab_maze_1")
+    tr = min_snap(plan(w, shortcut=True).path, speed=1.0)
+    log = simulate(tr, w)
+    s = log.summary()
+    assert s["success"] and s["status"] == "completed"
+    assert s["min_clearance"] >= 0.25
+    assert 0 < s["flight_time"] <= tr.duration + 1.0
+    assert s["max_tracking_error"] < 0.1
+    np.testing.assert_allclose(log.positions[-1], w.goal, atol=0.1)
+    assert log.states.shape == (len(log.t), 17) and log.commands.shape == (len(log.t) - 1, 4)
+
+
+def test_collision_between_steps_is_caught():
+    # fly straight through a 2 cm wall at 4 m/s: no sample lands in it
+    wall = world_from_dict(
+        {
+            "bounds": {"extents": [0, 6, 0, 2, 0, 2]},
+            "blocks": [{"extents": [3.0, 3.02, 0, 2, 0, 2]}],
+        }
+    )
+    tr = min_snap(np.array([[0.5, 1, 1], [5.5, 1, 1]]), speed=3.0)  # peaks near 5.5 m/s
+    log = simulate(tr, wall, robot_radius=0.0, control_rate=100.0, physics_rate=100.0)
+    assert np.diff(log.positions[:, 0]).max() > 0.04  # steps longer than the wall is thick
+    assert log.status == "collided" and log.min_clearance < 0
+    assert tr.duration / 3 < log.collision_time < tr.duration * 2 / 3
+    assert log.positions[-1][0] < 3.2  # log cut at the contact
+
+
+def test_timed_out_and_diverged():
+    far = StepReference(
+        np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), t_step=0.01, duration=0.5
+    )
+    assert simulate(far, t_final=0.5).status == "timed_out"
+    weak = Disturbances(thrust_scale=(1.0, 1.0, 0.0, 1.0))  # a dead motor: it flips
+    log = simulate(
+        StepReference(np.zeros(3) + [0, 0, 1], np.zeros(3)), t_final=3.0, disturbances=weak
+    )
+    assert log.status == "diverged" and log.t[-1] < 3.0
+
+
+def test_disturbances_are_seeded_and_matter():
+    tr = min_snap(np.array([[0, 0, 1], [2, 0, 1], [2, 2, 1.5]], float), speed=1.0)
+    d = Disturbances(
+        wind=(1.0, 0.0, 0.0),
+        gust_std=0.5,
+        position_noise=0.005,
+        latency=0.01,
+        mass_error=0.1,
+        seed=3,
+    )
+    a, b = simulate(tr, disturbances=d), simulate(tr, disturbances=d)
+    np.testing.assert_array_equal(a.states, b.states)
+    calm = simulate(tr)
+    assert np.sqrt(np.mean(a.tracking_error**2)) > 2 * np.sqrt(np.mean(calm.tracking_error**2))
+    c = simulate(tr, disturbances=Disturbances(**{**d.__dict__, "seed": 4}))
+    assert not np.array_equal(a.states, c.states)
+
+
+def test_bad_simulation_input():
+    tr = constant_velocity(np.array([[0, 0, 1], [1, 0, 1]], float))
+    with pytest.raises(ControlError, match="too large"):
+        simulate(tr, physics_rate=20.0, control_rate=20.0)
+    with pytest.raises(ControlError, match="multiple"):
+        simulate(tr, physics_rate=500.0, control_rate=300.0)
+    with pytest.raises(ControlError, match="thrust_scale"):
+        Disturbances(thrust_scale=(1, 1, 1))
+    with pytest.raises(ControlError, match="finite"):
+
+        class Bad:
+            duration = 1.0
+
+            def flat_outputs(self, t):
+                from quadlab.trajopt import FlatOutputs
+
+                return FlatOutputs(np.full(3, np.nan), *(np.zeros(3),) * 4, 0.0, 0.0)
+
+        simulate(Bad())
+
+
+def test_step_response_figures():
+    mz, log = step_response("z", 0.5)
+    assert 0.8 < mz.rise_time < 1.05 and 1.5 < mz.settling_time < 2.0
+    assert mz.overshoot < 0.02 and mz.steady_state_error < 1e-3
+    mx, _ = step_response("x", 0.5)
+    assert 0.5 < mx.rise_time < 0.8 and mx.overshoot < 0.02
+    t = np.linspace(0, 4, 401)
+    y = 1 - np.exp(-3 * t)
+    m = step_metrics(t, y, 1.0, 0.0)
+    assert m.rise_time == pytest.approx(np.log(9) / 3, abs=0.01)
+    assert m.settling_time == pytest.approx(np.log(50) / 3, abs=0.01)
+
+
+def test_faster_gains_settle_faster():
+    slow, _ = step_response("z", 0.5)
+    from quadlab.control import report_gains
+
+    fast, _ = step_response(
+        "z", 0.5, controller=SE3Controller(gains=report_gains(settling_time=0.8))
+    )
+    assert fast.settling_time < slow.settling_time
