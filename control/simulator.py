@@ -199,7 +199,7 @@ def simulate(
         raise ControlError(
             f"rates must be positive, got physics {physics_rate} Hz, control {control_rate} Hz"
         )
-    substeps = int(round(physics_rate / control_rate))
+    substeps = round(physics_rate / control_rate)
     if substeps < 1 or abs(substeps * control_rate - physics_rate) > 1e-6 * physics_rate:
         raise ControlError(
             f"physics_rate {physics_rate} must be a multiple of control_rate {control_rate}"
@@ -229,7 +229,7 @@ def simulate(
     initial_state.check()
     plant = vehicle.with_changes(mass=vehicle.mass * (1.0 + dist.mass_error))
     p = plant.vector(np.asarray(dist.thrust_scale, dtype=float))
-    latency = int(round(dist.latency * control_rate))
+    latency = round(dist.latency * control_rate)
     states, cmds, done, code = K.simulate_loop(
         initial_state.pack(),
         refs[:-1],

@@ -116,7 +116,7 @@ def test_bad_vehicle_and_step_input(tmp_path):
         q.step(State.hover([0, 0, 1.0], 1000.0), np.zeros(4), 0.5)
     with pytest.raises(ControlError, match="finite"):
         q.step(State.hover([0, 0, 1.0], 1000.0), np.array([np.nan, 0, 0, 0]), 0.01)
-    with pytest.raises(ControlError, match="state.x"):
+    with pytest.raises(ControlError, match=r"state\.x"):
         State(
             np.array([np.nan, 0, 0]),
             np.zeros(3),

@@ -47,7 +47,7 @@ def test_timed_out_and_diverged():
     assert simulate(far, t_final=0.5).status == "timed_out"
     weak = Disturbances(thrust_scale=(1.0, 1.0, 0.0, 1.0))  # a dead motor: it flips
     log = simulate(
-        StepReference(np.zeros(3) + [0, 0, 1], np.zeros(3)), t_final=3.0, disturbances=weak
+        StepReference(np.array([0.0, 0.0, 1.0]), np.zeros(3)), t_final=3.0, disturbances=weak
     )
     assert log.status == "diverged" and log.t[-1] < 3.0
 
@@ -92,7 +92,7 @@ def test_bad_simulation_input():
 
 
 def test_step_response_figures():
-    mz, log = step_response("z", 0.5)
+    mz, _ = step_response("z", 0.5)
     assert 0.8 < mz.rise_time < 1.05 and 1.5 < mz.settling_time < 2.0
     assert mz.overshoot < 0.02 and mz.steady_state_error < 1e-3
     mx, _ = step_response("x", 0.5)
