@@ -1,5 +1,6 @@
 """quadlab.control: the Crazyflie model, the SE(3) geometric controller and the simulator."""
 
+from quadlab.control.batch import simulate_batch
 from quadlab.control.controller import ControlCommand, SE3Controller
 from quadlab.control.disturbances import Disturbances
 from quadlab.control.dynamics import Quadrotor
@@ -25,4 +26,5 @@ __all__ = [
     "report_gains",
     "rotorpy_gains",
     "simulate",
+    "simulate_batch",
 ]

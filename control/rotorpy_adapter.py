@@ -102,3 +102,68 @@ class RotorPyController:
             "cmd_acc": np.zeros(3),
             "cmd_motor_thrusts": self.controller.vehicle.k_thrust * c.rotor_speeds**2,
         }
+
+
+def fly_in_rotorpy(
+    trajectory: Any,
+    world: Any = None,
+    *,
+    vehicle: VehicleParams | None = None,
+    controller: SE3Controller | None = None,
+    sim_rate: float = 500.0,
+    t_final: float | None = None,
+    safety_margin: float = 0.25,
+) -> dict[str, Any]:
+    """Fly a quadlab trajectory in RotorPy's own simulator (``rotorpy.environments.Environment``).
+
+    Args:
+        trajectory: a quadlab PiecewisePolynomial (wrapped by FlightsimTrajectory).
+        world: a quadlab World (handed to RotorPy as its own World) or None.
+        vehicle: default the Crazyflie.
+        controller: a quadlab SE3Controller to fly in RotorPy's loop, or None for
+            RotorPy's own SE3Control with its default gains.
+        sim_rate: RotorPy's simulation rate, Hz.
+        t_final: default the trajectory's duration plus 3 s.
+        safety_margin: RotorPy's collision radius, m.
+
+    Returns:
+        RotorPy's result dict (time, state, control, flat, exit, ...).
+    """
+    import json
+    import tempfile
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from quadlab.control.vehicle import CRAZYFLIE
+    from quadlab.trajopt.flightsim_adapter import FlightsimTrajectory
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.environments import Environment
+    from rotorpy.vehicles.multirotor import Multirotor
+    from rotorpy.world import World as RotorPyWorld
+
+    v = vehicle or CRAZYFLIE
+    params = rotorpy_params(v)
+    start = trajectory.evaluate(0.0)
+    init = state_to_dict(State.hover(start, v.hover_rotor_speed))
+    quad = Multirotor(
+        params, initial_state=init, control_abstraction="cmd_motor_speeds", aero=v.drag
+    )
+    ctrl = RotorPyController(controller) if controller is not None else SE3Control(params)
+    rworld = None
+    if world is not None:
+        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+            json.dump(world.to_dict(), f)
+        rworld = RotorPyWorld.from_file(f.name)
+    env = Environment(
+        vehicle=quad,
+        controller=ctrl,
+        trajectory=FlightsimTrajectory(trajectory),
+        world=rworld,
+        sim_rate=sim_rate,
+        safety_margin=safety_margin,
+    )
+    tf = trajectory.duration + 3.0 if t_final is None else t_final
+    return env.run(
+        t_final=tf, use_mocap=False, terminate=False, plot=False, animate_bool=False, verbose=False
+    )

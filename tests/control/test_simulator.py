@@ -112,3 +112,20 @@ def test_faster_gains_settle_faster():
         "z", 0.5, controller=SE3Controller(gains=report_gains(settling_time=0.8))
     )
     assert fast.settling_time < slow.settling_time
+
+
+def test_batch_is_ordered_and_identical_across_processes():
+    from quadlab.control import simulate_batch
+
+    tr = min_snap(np.array([[0, 0, 1], [1, 0.5, 1], [2, 0, 1.2]], float), speed=1.0)
+    jobs = [
+        {"trajectory": tr, "disturbances": Disturbances(gust_std=0.3, wind=(0.5, 0, 0), seed=i)}
+        for i in range(4)
+    ]
+    serial = simulate_batch(jobs)
+    parallel = simulate_batch(jobs, processes=2)
+    for a, b in zip(serial, parallel, strict=True):
+        np.testing.assert_array_equal(a.states, b.states)
+    assert not np.array_equal(serial[0].states, serial[1].states)
+    with pytest.raises(ControlError, match="trajectory"):
+        simulate_batch([{"world": None}])

@@ -1,0 +1,76 @@
+"""``quadlab fly MAP [planner and trajectory options] [--json] [--plot OUT.png]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from quadlab.control import simulate
+from quadlab.experiments.cmd_plan import add_planner_options
+from quadlab.experiments.pipeline import KINDS, make_trajectory
+from quadlab.maps import load_world
+from quadlab.planners import NoPathError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``fly`` command."""
+    p = sub.add_parser("fly", help="plan, generate and fly a trajectory in simulation")
+    add_planner_options(p)
+    p.add_argument("--kind", default="constant-velocity", choices=KINDS)
+    p.add_argument("--speed", type=float, default=1.0, help="m/s")
+    p.add_argument("--robot-radius", type=float, default=0.25, help="collision radius, m")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", default=None, help="PNG of the planned, commanded and flown paths")
+    p.set_defaults(func=_fly)
+
+
+def _fly(args: argparse.Namespace) -> int:
+    world = load_world(args.map)
+    try:
+        res = make_trajectory(
+            world,
+            args.kind,
+            method=args.method,
+            speed=args.speed,
+            margin=args.margin,
+            resolution=args.resolution,
+            time_limit=args.time_limit,
+            seed=args.seed,
+            altitude_weight=args.altitude_weight,
+            start=args.start,
+            goal=args.goal,
+        )
+    except NoPathError as exc:
+        print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
+        return 1
+    log = simulate(res.trajectory, world, robot_radius=args.robot_radius)
+    out = {
+        **log.summary(),
+        "planning_time": res.plan.planning_time,
+        "trajectory_time": res.generation_time,
+        "trajectory_keeps_margin": res.check.ok,
+        "kind": res.kind,
+        "planner": res.plan.method,
+    }
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from quadlab.experiments.figures import flight_figure
+
+        flight_figure(
+            world,
+            res.plan.path,
+            res.trajectory,
+            log,
+            f"{world.name}: {res.kind} via {res.plan.method}",
+        ).savefig(args.plot, dpi=110)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(
+            f"{world.name} {res.kind} via {res.plan.method}: {log.status}, flight time {log.flight_time:.2f} s, "
+            f"min clearance {log.min_clearance:.3f} m, max tracking error {out['max_tracking_error']:.3f} m"
+        )
+    return 0 if out["success"] else 1

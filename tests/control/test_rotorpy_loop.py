@@ -1,0 +1,41 @@
+"""quadlab trajectories in RotorPy's simulator, and quadlab's controller in RotorPy's loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from quadlab.control import SE3Controller, simulate
+from quadlab.maps import load_world
+from quadlab.planners import plan
+from quadlab.trajopt import min_snap
+
+pytest.importorskip("rotorpy")
+
+
+@pytest.fixture(scope="module")
+def leg():
+    w = load_world("lab_maze_1")
+    return w, min_snap(plan(w, shortcut=True).path, speed=1.0)
+
+
+def test_quadlab_trajectory_flies_in_rotorpy_with_its_own_controller(leg):
+    from quadlab.control.rotorpy_adapter import fly_in_rotorpy
+
+    w, tr = leg
+    res = fly_in_rotorpy(tr, w, sim_rate=200.0)
+    x = res["state"]["x"]
+    np.testing.assert_allclose(x[-1], w.goal, atol=0.05)
+    assert w.clearance(x).min() >= 0.25
+    assert "COLLISION" not in str(res["exit"]).upper()
+
+
+def test_quadlab_controller_in_rotorpy_loop_matches_quadlab_simulator(leg):
+    from quadlab.control.rotorpy_adapter import fly_in_rotorpy
+
+    w, tr = leg
+    res = fly_in_rotorpy(tr, w, controller=SE3Controller(), sim_rate=200.0)
+    theirs = res["state"]["x"]
+    ours = simulate(tr, w, physics_rate=200.0, control_rate=200.0).positions
+    n = min(len(theirs), len(ours))
+    # same controller, same vehicle: the two simulators agree to integrator accuracy
+    np.testing.assert_allclose(theirs[:n], ours[:n], atol=1e-4)

@@ -1,0 +1,36 @@
+"""``quadlab fly``: the JSON figures, a plot, and exit codes."""
+
+from __future__ import annotations
+
+import json
+
+from quadlab.experiments.cli import main
+
+KEYS = {
+    "success",
+    "reached_goal",
+    "collided",
+    "flight_time",
+    "flight_distance",
+    "planning_time",
+    "trajectory_time",
+    "min_clearance",
+    "max_tracking_error",
+    "rms_tracking_error",
+    "sim_wall_time",
+}
+
+
+def test_fly_json_and_plot(tmp_path, capsys):
+    png = tmp_path / "fly.png"
+    assert main(["fly", "lab_maze_1", "--json", "--plot", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert KEYS <= out.keys()
+    assert out["success"] and not out["collided"] and out["min_clearance"] >= 0.25
+    assert 3.5 < out["flight_time"] < 6.0  # 4.0 m at 1 m/s plus settling
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_fly_bad_input_exits_2(capsys):
+    assert main(["fly", "lab_maze_1", "--speed", "0"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
