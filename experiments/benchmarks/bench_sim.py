@@ -16,7 +16,6 @@ import statistics
 import time
 
 import numpy as np
-
 from quadlab.control import Disturbances, simulate, simulate_batch
 from quadlab.trajopt import min_snap
 
