@@ -19,6 +19,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_planner_options(p)
     p.add_argument("--kind", default="constant-velocity", choices=KINDS)
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
+    p.add_argument(
+        "--optimize-time",
+        action="store_true",
+        help="min-snap: collision-safe, time-optimised, scaled to the Crazyflie's limits",
+    )
     p.add_argument("--robot-radius", type=float, default=0.25, help="collision radius, m")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, help="PNG of the planned, commanded and flown paths")
@@ -40,6 +45,7 @@ def _fly(args: argparse.Namespace) -> int:
             altitude_weight=args.altitude_weight,
             start=args.start,
             goal=args.goal,
+            optimize_time=args.optimize_time,
         )
     except NoPathError as exc:
         print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)

@@ -19,6 +19,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_planner_options(p)
     p.add_argument("--kind", default="constant-velocity", choices=KINDS)
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
+    p.add_argument(
+        "--optimize-time",
+        action="store_true",
+        help="min-snap: collision-safe, time-optimised, scaled to the Crazyflie's limits",
+    )
     p.add_argument("--csv", required=True, help="exchange CSV to write (100 Hz)")
     p.add_argument("--crazyflie", default=None, help="Crazyflie piece file to write")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -40,6 +45,7 @@ def _trajectory(args: argparse.Namespace) -> int:
             altitude_weight=args.altitude_weight,
             start=args.start,
             goal=args.goal,
+            optimize_time=args.optimize_time,
         )
     except NoPathError as exc:
         print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)

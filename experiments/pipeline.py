@@ -8,11 +8,23 @@ from dataclasses import dataclass
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import PlanResult, plan
 from quadlab.trajopt import PiecewisePolynomial, TrajoptError, constant_velocity, min_snap
+from quadlab.trajopt.limits import DynamicLimits, check_limits
+from quadlab.trajopt.safe import safe_min_snap
 from quadlab.trajopt.verify import verify_trajectory
 
 KINDS = ("constant-velocity", "min-snap")
 """Trajectory kinds: the report's constant velocity on the dense path; minimum snap on the
-shortcut waypoints (distance / speed times)."""
+shortcut waypoints (distance / speed times, or with ``optimize_time`` the collision-safe,
+time-optimised and limit-scaled minimum snap of ``trajopt.safe``)."""
+
+TRACKING_ALLOWANCE = 0.03
+"""m added to the flown margin for the optimised trajectory (the controller's tracking error
+eats into the clearance); the planner keeps another PLANNING_SLACK so the polynomial has room."""
+PLANNING_SLACK = 0.02
+AGGRESSIVE_LIMITS = DynamicLimits(
+    thrust_fraction=0.8, max_tilt=1.047, max_speed=6.0, max_body_rate=30.0
+)
+"""Limits of the optimised trajectories: 80 % of the Crazyflie's thrust, 60 degrees of tilt."""
 
 
 @dataclass(frozen=True)
@@ -27,7 +39,9 @@ class TrajectoryResult:
 
     def summary(self) -> dict:
         """JSON-ready summary (duration, segments, generation time, peak speed, clearance)."""
+        limits = check_limits(self.trajectory, AGGRESSIVE_LIMITS).as_dict()
         return {
+            **limits,
             "kind": self.kind,
             "planner": self.plan.method,
             "duration": self.trajectory.duration,
@@ -48,13 +62,39 @@ def make_trajectory(
     method: str = "astar",
     speed: float = 1.0,
     margin: float = 0.25,
+    optimize_time: bool = False,
+    limits: DynamicLimits | None = None,
     **plan_options: object,
 ) -> TrajectoryResult:
-    """Plan with ``method`` and build a trajectory of ``kind`` at ``speed`` m/s."""
+    """Plan with ``method`` and build a trajectory of ``kind``.
+
+    Args:
+        world: the World (its start and goal unless ``start``/``goal`` are given).
+        kind: see KINDS.
+        method: planner.
+        speed: m/s for the distance / speed allocation.
+        margin: clearance the trajectory keeps (for ``optimize_time``: the *flown* margin;
+            the trajectory keeps margin + TRACKING_ALLOWANCE where the endpoints allow).
+        optimize_time: min-snap only: collision-safe, time-optimised and scaled to ``limits``.
+        limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS).
+        plan_options: passed to ``planners.plan`` (resolution, start, goal, ...).
+    """
     if kind not in KINDS:
         raise TrajoptError(f"unknown trajectory kind {kind!r} (expected one of {KINDS})")
-    shortcut = kind != "constant-velocity"
-    p = plan(world, method=method, margin=margin, shortcut=shortcut, **plan_options)
+    if optimize_time and kind != "min-snap":
+        raise TrajoptError("optimize_time applies to the min-snap kind only")
+    if optimize_time:
+        traj_margin, plan_margin = optimized_margins(
+            world, margin, plan_options.get("start"), plan_options.get("goal")
+        )
+        p = plan(world, method=method, margin=plan_margin, shortcut=True, **plan_options)
+        safe = safe_min_snap(world, p.path, traj_margin, limits or AGGRESSIVE_LIMITS)
+        return TrajectoryResult(
+            "min-snap-optimized", p, safe.trajectory, safe.generation_time, safe.margin_check
+        )
+    p = plan(
+        world, method=method, margin=margin, shortcut=kind != "constant-velocity", **plan_options
+    )
     t0 = time.perf_counter()
     traj = (
         constant_velocity(p.path, speed)
@@ -63,3 +103,17 @@ def make_trajectory(
     )
     gen = time.perf_counter() - t0
     return TrajectoryResult(kind, p, traj, gen, verify_trajectory(world, traj, margin))
+
+
+def optimized_margins(
+    world: World, margin: float, start: object = None, goal: object = None
+) -> tuple[float, float]:
+    """(trajectory margin, planning margin) for a flown ``margin``: TRACKING_ALLOWANCE and
+    PLANNING_SLACK are added where the start and goal are clear enough to allow it."""
+    s = world.start if start is None else start
+    g = world.goal if goal is None else goal
+    ends = margin
+    if s is not None and g is not None:
+        ends = min(float(world.clearance(s)), float(world.clearance(g))) - 1e-3
+    traj_margin = max(margin, min(margin + TRACKING_ALLOWANCE, ends))
+    return traj_margin, max(traj_margin, min(traj_margin + PLANNING_SLACK, ends))
