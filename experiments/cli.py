@@ -26,7 +26,14 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand registered."""
-    from quadlab.experiments import cmd_fly, cmd_maps, cmd_plan, cmd_trajectory
+    from quadlab.experiments import (
+        cmd_compare,
+        cmd_export,
+        cmd_fly,
+        cmd_maps,
+        cmd_plan,
+        cmd_trajectory,
+    )
 
     parser = _Parser(prog="quadlab", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -34,6 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmd_plan.register(sub)
     cmd_trajectory.register(sub)
     cmd_fly.register(sub)
+    cmd_compare.register(sub)
+    cmd_export.register(sub)
     return parser
 
 

@@ -1,0 +1,143 @@
+"""One map x planner x trajectory combination, run end to end into a result row.
+
+A row never raises: a combination that fails (no path, no clear trajectory, a simulator
+crash) becomes a row with ``success`` False and its ``reason``.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from quadlab.control import simulate
+from quadlab.experiments.pipeline import make_trajectory
+from quadlab.maps import load_world
+from quadlab.maps.errors import QuadlabError
+from quadlab.trajopt.limits import check_limits
+
+PLANNERS = ("astar", "dijkstra", "rrtconnect")
+"""Default planners: the report's two grid searches and one OMPL planner (RRT-Connect, which
+stops at its first solution and so is reproducible for a seed; BIT* is time-limited)."""
+TRAJECTORIES = ("constant-velocity", "min-snap", "min-snap-optimized")
+ROW_KEYS = (
+    "map",
+    "planner",
+    "trajectory",
+    "success",
+    "status",
+    "reason",
+    "flight_time",
+    "flight_distance",
+    "planning_time",
+    "trajectory_time",
+    "min_clearance",
+    "max_tracking_error",
+    "rms_tracking_error",
+    "peak_thrust_ratio",
+    "duration",
+    "path_length",
+    "topp_ratio",
+    "sim_wall_time",
+)
+
+
+@dataclass(frozen=True)
+class Combination:
+    """What to run: a map (bundled name or path), planner, trajectory kind and settings."""
+
+    map: str
+    planner: str
+    trajectory: str
+    margin: float = 0.25
+    speed: float = 1.0
+    seed: int = 0
+    time_limit: float = 1.0
+    topp: bool = True
+
+    @property
+    def key(self) -> tuple[str, str, str]:
+        return (self.map, self.planner, self.trajectory)
+
+
+def _blank(c: Combination) -> dict[str, Any]:
+    row: dict[str, Any] = dict.fromkeys(ROW_KEYS)
+    row.update(map=c.map, planner=c.planner, trajectory=c.trajectory, success=False)
+    return row
+
+
+def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Plan, generate, verify, simulate and evaluate one combination; returns its row.
+
+    Args:
+        c: the combination.
+        keep: if a dict is given, the world, plan, trajectory and flight log are stored in it
+            (for figures in this process).
+    """
+    row = _blank(c)
+    t0 = time.perf_counter()
+    try:
+        world = load_world(c.map)
+        kind = "min-snap" if c.trajectory == "min-snap-optimized" else c.trajectory
+        res = make_trajectory(
+            world,
+            kind,
+            method=c.planner,
+            speed=c.speed,
+            margin=c.margin,
+            optimize_time=c.trajectory == "min-snap-optimized",
+            seed=c.seed,
+            time_limit=c.time_limit,
+        )
+        log = simulate(res.trajectory, world)
+        s = log.summary()
+        row.update(
+            success=bool(s["success"] and s["min_clearance"] >= c.margin),
+            status=s["status"],
+            flight_time=s["flight_time"],
+            flight_distance=s["flight_distance"],
+            planning_time=res.plan.planning_time,
+            trajectory_time=res.generation_time,
+            min_clearance=s["min_clearance"],
+            max_tracking_error=s["max_tracking_error"],
+            rms_tracking_error=s["rms_tracking_error"],
+            sim_wall_time=s["sim_wall_time"],
+            peak_thrust_ratio=check_limits(res.trajectory, _limits()).peak_thrust_ratio,
+            duration=res.trajectory.duration,
+            path_length=res.plan.length,
+        )
+        if not res.check.ok:
+            row["reason"] = (
+                f"trajectory comes within {res.check.min_clearance:.3f} m of an obstacle"
+            )
+        elif s["status"] != "completed":
+            row["reason"] = f"flight {s['status']}"
+        elif s["min_clearance"] < c.margin:
+            row["reason"] = f"flown clearance {s['min_clearance']:.3f} m < margin {c.margin:g} m"
+        if c.topp and c.trajectory.startswith("min-snap") and np.isfinite(s["flight_time"]):
+            from quadlab.trajopt.topp import time_optimal_bound
+
+            lim = _limits()
+            row["topp_ratio"] = s["flight_time"] / time_optimal_bound(
+                res.trajectory, lim.thrust_accel
+            )
+        if keep is not None:
+            keep.update(world=world, result=res, log=log)
+    except QuadlabError as exc:
+        row.update(status="failed", reason=str(exc).splitlines()[0])
+    except Exception as exc:  # a crash in a component becomes a failed row, the run goes on
+        row.update(
+            status="crashed",
+            reason=f"{type(exc).__name__}: {exc}".splitlines()[0],
+            traceback=traceback.format_exc(limit=3),
+        )
+    row["wall_time"] = time.perf_counter() - t0
+    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
+
+
+def _limits():
+    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS
+
+    return AGGRESSIVE_LIMITS

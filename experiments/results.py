@@ -1,0 +1,69 @@
+"""A results folder that never loses a finished row: an append-only JSON-lines journal,
+rewritten atomically into results.json and results.csv after every row, and read back to
+resume an interrupted run."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from quadlab.experiments.combos import ROW_KEYS
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+class ResultStore:
+    """Rows of a run in ``folder`` (results.jsonl, results.json, results.csv)."""
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.journal = self.folder / "results.jsonl"
+        self.rows: list[dict[str, Any]] = []
+        if self.journal.exists():
+            for line in self.journal.read_text(encoding="utf-8").splitlines():
+                try:
+                    self.rows.append(json.loads(line))
+                except json.JSONDecodeError:
+                    continue  # a line cut by an interruption: that row runs again
+
+    def done(self) -> set[tuple[str, str, str]]:
+        """Keys (map, planner, trajectory) already finished."""
+        return {(r["map"], r["planner"], r["trajectory"]) for r in self.rows}
+
+    def add(self, row: dict[str, Any]) -> None:
+        """Append a finished row and rewrite the summaries atomically."""
+        clean = {k: _clean(v) for k, v in row.items()}
+        with open(self.journal, "a", encoding="utf-8") as f:
+            f.write(json.dumps(clean) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        self.rows.append(clean)
+        self.write_summaries()
+
+    def write_summaries(self) -> None:
+        _atomic_write(self.folder / "results.json", json.dumps(self.rows, indent=1) + "\n")
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=[*ROW_KEYS, "wall_time"], extrasaction="ignore")
+        w.writeheader()
+        for r in self.rows:
+            w.writerow(r)
+        _atomic_write(self.folder / "results.csv", buf.getvalue())

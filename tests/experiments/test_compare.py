@@ -1,0 +1,96 @@
+"""``quadlab compare`` and ``quadlab export``: rows, files, resume, failed rows, bad names."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from quadlab.experiments.cli import main
+from quadlab.experiments.combos import ROW_KEYS, Combination, run_combination
+from quadlab.experiments.compare import run_compare
+
+
+def test_compare_writes_rows_files_and_resumes(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = [
+        "compare",
+        "lab_maze_1",
+        "--out",
+        str(out),
+        "--jobs",
+        "2",
+        "--planners",
+        "astar",
+        "dijkstra",
+        "--no-progress",
+        "--no-topp",
+    ]
+    assert main(args) == 0
+    table = capsys.readouterr().out
+    assert "min-snap-optimized" in table and "6/6 combinations succeeded" in table
+    rows = json.loads((out / "results.json").read_text())
+    assert len(rows) == 6 and set(ROW_KEYS) <= rows[0].keys()
+    by = {(r["planner"], r["trajectory"]): r for r in rows}
+    cv, opt = by[("astar", "constant-velocity")], by[("astar", "min-snap-optimized")]
+    assert cv["success"] and opt["success"] and opt["flight_time"] < cv["flight_time"] / 2
+    assert opt["min_clearance"] >= 0.25 and opt["peak_thrust_ratio"] <= 0.8 + 1e-9
+    csv_lines = (out / "results.csv").read_text().splitlines()
+    assert len(csv_lines) == 7 and csv_lines[0].startswith("map,planner,trajectory,success")
+    for f in (
+        "flight_times.png",
+        "step_response_z.png",
+        "lab_maze_1_min-snap-optimized_paths.png",
+        "lab_maze_1_constant-velocity_time.png",
+    ):
+        assert (out / f).read_bytes()[:4] == b"\x89PNG", f
+    # an interrupted run: drop two rows from the journal and run again: only those are flown
+    journal = (out / "results.jsonl").read_text().splitlines()
+    (out / "results.jsonl").write_text(
+        "\n".join(journal[:4]) + "\n" + journal[4][:10]
+    )  # last line cut
+    seen = []
+    again = run_compare(
+        out, ["lab_maze_1"], ["astar", "dijkstra"], jobs=1, progress=seen.append, topp=False
+    )
+    assert len(seen) == 2 and len(again) == 6
+
+
+def test_a_failing_combination_is_a_row(shared_map):
+    row = run_combination(
+        Combination(str(shared_map("test_impossible.json")), "astar", "constant-velocity")
+    )
+    assert row["success"] is False and row["status"] == "failed" and "no path" in row["reason"]
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["compare", "no_such_map", "--out", "OUT"],
+        ["compare", "lab_maze_1", "--out", "OUT", "--planners", "teleport"],
+        ["compare", "lab_maze_1", "--out", "OUT", "--trajectories", "warp"],
+        ["compare", "lab_maze_1", "--out", "OUT", "--jobs", "0"],
+    ],
+)
+def test_compare_bad_names_exit_2(tmp_path, capsys, args):
+    args = [a.replace("OUT", str(tmp_path / "o")) for a in args]
+    assert main(args) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_export_writes_everything(tmp_path, capsys):
+    out = tmp_path / "export"
+    assert (
+        main(["export", "lab_maze_1", "--trajectory", "min-snap-optimized", "--out", str(out)]) == 0
+    )
+    doc = json.loads((out / "export.json").read_text())
+    assert {"settings", "margins", "limits", "software", "simulation", "crazyflie"} <= doc.keys()
+    assert (
+        doc["software"]["numpy"]
+        and doc["simulation"]["success"]
+        and doc["crazyflie"]["file"] == "crazyflie.csv"
+    )
+    assert (
+        (out / "trajectory.csv").exists()
+        and (out / "crazyflie.csv").exists()
+        and (out / "flight.png").exists()
+    )
