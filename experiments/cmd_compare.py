@@ -22,6 +22,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-topp", action="store_true", help="skip the time-optimal bound")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--preset",
+        choices=["report"],
+        default=None,
+        help="report: the lab maze legs, A*, constant velocity vs optimised min snap, "
+        "plus the report's margin advice and hurdle experiment",
+    )
     p.set_defaults(func=_compare)
 
 
@@ -34,6 +41,11 @@ def _compare(args: argparse.Namespace) -> int:
         from quadlab.experiments.cli import UsageError
 
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.preset == "report":
+        from quadlab.experiments.report_maze import LEGS
+
+        args.maps, args.planners = list(LEGS), ["astar"]
+        args.trajectories = ["constant-velocity", "min-snap-optimized"]
     maps = args.maps or bundled_names()
     total = len(combinations(maps, args.planners, args.trajectories))  # bad names stop here
     bar = tqdm(
@@ -64,6 +76,15 @@ def _compare(args: argparse.Namespace) -> int:
     bar_chart(rows, f"{args.out}/flight_times.png")
     _step_figure(args.out)
     print(format_table(rows))
+    if args.preset == "report":
+        from quadlab.experiments.report_maze import run
+
+        doc = run(args.out)
+        for r in doc["hurdle"]:
+            print(
+                f"hurdle, {r['case']} ({r['speed']} m/s, margin {r['margin']} m): through the hurdle "
+                f"{r['through_hurdle']}, {r['status']}, flown clearance {r['min_clearance']:.3f} m"
+            )
     print(
         f"{sum(r['success'] for r in rows)}/{len(rows)} combinations succeeded; results in {args.out}/results.json"
     )
