@@ -64,8 +64,27 @@ def assemble(problem: MinDerivativeProblem) -> SparseQP:
     seg, ax = seg.ravel(), ax.ravel()
     row0 = derivative_rows(d, 0, np.zeros(1))[0]
     row1 = derivative_rows(d, 0, np.ones(1))[0]
-    add(var(seg, ax), np.tile(row0, (len(seg), 1)), w[seg, ax], w[seg, ax])
-    add(var(seg, ax), np.tile(row1, (len(seg), 1)), w[seg + 1, ax], w[seg + 1, ax])
+    free = problem.free_waypoints if problem.free_waypoints is not None else np.zeros(m + 1, bool)
+    fix0, fix1 = ~free[seg], ~free[seg + 1]
+    add(
+        var(seg[fix0], ax[fix0]),
+        np.tile(row0, (int(fix0.sum()), 1)),
+        w[seg[fix0], ax[fix0]],
+        w[seg[fix0], ax[fix0]],
+    )
+    add(
+        var(seg[fix1], ax[fix1]),
+        np.tile(row1, (int(fix1.sum()), 1)),
+        w[seg[fix1] + 1, ax[fix1]],
+        w[seg[fix1] + 1, ax[fix1]],
+    )
+    jf = np.nonzero(free)[0]
+    if len(jf):  # a free waypoint: positions continuous across it
+        j, a = np.meshgrid(jf, np.arange(3), indexing="ij")
+        j, a = j.ravel(), a.ravel()
+        cols = np.hstack([var(j - 1, a), var(j, a)])
+        vals = np.hstack([np.tile(row1, (len(j), 1)), -np.tile(row0, (len(j), 1))])
+        add(cols, vals, np.zeros(len(j)), np.zeros(len(j)))
     for k in range(1, r):
         rk0 = derivative_rows(d, k, np.zeros(1))[0]
         rk1 = derivative_rows(d, k, np.ones(1))[0]

@@ -31,7 +31,10 @@ def _hessian(r: int) -> np.ndarray:
 
 def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
     """Solve an equality-only MinDerivativeProblem exactly."""
-    if problem.constraints is not None and len(problem.constraints):
+    free = problem.free_waypoints
+    if (problem.constraints is not None and len(problem.constraints)) or (
+        free is not None and free.any()
+    ):
         raise TrajoptError(
             "the closed-form backend handles equality constraints only; use 'osqp' or 'cvxpy'"
         )

@@ -30,7 +30,13 @@ def solve_cvxpy(problem: MinDerivativeProblem, solver: str = "CLARABEL") -> QPSo
 
     cons = []
     for i in range(m):
-        cons += [deriv(i, 0, 0.0) == w[i], deriv(i, 0, 1.0) == w[i + 1]]
+        free = problem.free_waypoints
+        if free is None or not free[i]:
+            cons.append(deriv(i, 0, 0.0) == w[i])
+        if free is None or not free[i + 1]:
+            cons.append(deriv(i, 0, 1.0) == w[i + 1])
+        else:  # a free waypoint: positions continuous across it
+            cons.append(deriv(i, 0, 1.0) == deriv(i + 1, 0, 0.0))
     for k in range(1, r):
         for j in range(1, m):  # continuity of derivative k at interior waypoint j
             cons.append((t[j] / t[j - 1]) ** k * deriv(j - 1, k, 1.0) == deriv(j, k, 0.0))

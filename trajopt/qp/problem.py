@@ -96,6 +96,9 @@ class MinDerivativeProblem:
         start_derivatives: (r - 1, 3) derivatives of orders 1..r-1 at the start (zeros: rest).
         end_derivatives: (r - 1, 3) the same at the end.
         constraints: optional LinearConstraints.
+        free_waypoints: optional (M + 1,) bool mask of interior waypoints whose position is
+            not fixed (only continuous; constrain it with ``constraints``, e.g. a corridor);
+            the given position is then only a guess. The ends are always fixed.
     """
 
     waypoints: np.ndarray
@@ -104,6 +107,7 @@ class MinDerivativeProblem:
     start_derivatives: np.ndarray | None = None
     end_derivatives: np.ndarray | None = None
     constraints: LinearConstraints | None = None
+    free_waypoints: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         r = self.order
@@ -123,6 +127,16 @@ class MinDerivativeProblem:
             v = getattr(self, name)
             v = np.zeros((r - 1, 3)) if v is None else v
             object.__setattr__(self, name, _array(name, v, (r - 1, 3)))
+        f = self.free_waypoints
+        if f is not None:
+            f = np.asarray(f)
+            if f.shape != (len(w),) or f.dtype != bool:
+                raise TrajoptError(
+                    f"free_waypoints: expected a ({len(w)},) bool mask, got {f.dtype} {f.shape}"
+                )
+            if f[0] or f[-1]:
+                raise TrajoptError("free_waypoints: the first and last waypoints must stay fixed")
+            object.__setattr__(self, "free_waypoints", f.copy())
         c = self.constraints
         if c is not None:
             if not isinstance(c, LinearConstraints):

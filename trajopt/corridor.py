@@ -1,0 +1,112 @@
+"""Safe flight corridors (Liu et al., RA-L 2017) as axis-aligned boxes, one per path segment.
+
+Each box contains its straight path segment with ``inset`` metres to spare (less only where
+the bounds are closer), lies
+within the world's bounds, and keeps ``margin`` from every obstacle box (exact box-to-box
+distance), so any curve inside it keeps the margin. Boxes start as the segment's bounding
+box grown by ``inset`` (a segment whose seed box is not free is split in two, recursively)
+and are then grown face by face by the exact largest free step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from quadlab.maps import World
+from quadlab.trajopt.errors import TrajoptError
+
+
+def box_distance(box: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(K,) exact distance between the (6,) box and each of the (K, 6) boxes (0 if they meet)."""
+    if len(boxes) == 0:
+        return np.zeros(0)
+    gap = np.maximum(np.maximum(boxes[:, 0::2] - box[1::2], box[0::2] - boxes[:, 1::2]), 0.0)
+    return np.linalg.norm(gap, axis=1)
+
+
+def is_free(box: np.ndarray, world: World, margin: float) -> bool:
+    """Whether ``box`` lies within the bounds and keeps ``margin`` from every obstacle."""
+    inside = np.all(box[0::2] >= world.lower - 1e-12) and np.all(box[1::2] <= world.upper + 1e-12)
+    d = box_distance(box, world.obstacles)
+    return bool(inside and (len(d) == 0 or d.min() >= margin - 1e-9))
+
+
+def _max_push(
+    box: np.ndarray, axis: int, side: int, obstacles: np.ndarray, margin: float, limit: float
+) -> float:
+    """Largest move (<= limit) of one face outward keeping ``margin`` (exact)."""
+    lo, hi = box[0::2], box[1::2]
+    others = [a for a in range(3) if a != axis]
+    best = limit
+    if len(obstacles):
+        olo, ohi = obstacles[:, 0::2], obstacles[:, 1::2]
+        g = np.maximum(np.maximum(olo[:, others] - hi[others], lo[others] - ohi[:, others]), 0.0)
+        rest = margin**2 - np.sum(g**2, axis=1)
+        near = rest > 0
+        if side > 0:
+            ahead = olo[:, axis] >= hi[axis] - 1e-12
+            cand = olo[:, axis] - np.sqrt(np.where(near, rest, 0.0)) - hi[axis]
+        else:
+            ahead = ohi[:, axis] <= lo[axis] + 1e-12
+            cand = lo[axis] - ohi[:, axis] - np.sqrt(np.where(near, rest, 0.0))
+        sel = near & ahead
+        if sel.any():
+            best = min(best, float(cand[sel].min()))
+    return max(best - 1e-9, 0.0)  # stay a nanometre clear of the limit
+
+
+def grow_box(
+    box: np.ndarray, world: World, margin: float, max_grow: float = 1.0, rounds: int = 4
+) -> np.ndarray:
+    """Grow a free box face by face (round robin, ``max_grow`` per face in all) while it stays free."""
+    b = box.astype(float).copy()
+    budget = np.full(6, max_grow)
+    step = max_grow / rounds
+    obstacles = world.obstacles
+    for _ in range(rounds):
+        for axis in range(3):
+            for side, idx in ((1, 2 * axis + 1), (-1, 2 * axis)):
+                bound = world.upper[axis] - b[idx] if side > 0 else b[idx] - world.lower[axis]
+                limit = min(step, budget[idx], max(bound, 0.0))
+                move = _max_push(b, axis, side, obstacles, margin, limit)
+                b[idx] += side * move
+                budget[idx] -= move
+    return b
+
+
+def build_corridor(
+    world: World,
+    path: np.ndarray,
+    margin: float,
+    inset: float = 0.01,
+    max_grow: float = 1.0,
+    max_depth: int = 12,
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """(waypoints (K, 3), one box per segment) for a path whose segments keep the margin.
+
+    Raises:
+        TrajoptError: a segment cannot be covered (it comes too close to an obstacle or the
+            bounds to leave ``inset`` of room), naming where.
+    """
+    pts = [np.asarray(path[0], dtype=float)]
+    boxes: list[np.ndarray] = []
+
+    def cover(a: np.ndarray, b: np.ndarray, depth: int) -> None:
+        seed = np.empty(6)
+        seed[0::2] = np.maximum(np.minimum(a, b) - inset, world.lower)
+        seed[1::2] = np.minimum(np.maximum(a, b) + inset, world.upper)
+        if is_free(seed, world, margin):
+            boxes.append(grow_box(seed, world, margin, max_grow))
+            pts.append(b)
+            return
+        if depth >= max_depth or np.linalg.norm(b - a) < 1e-3:
+            raise TrajoptError(
+                f"no free corridor around the path near {np.round(a, 3).tolist()}: keeping {margin:g} m from "
+                f"obstacles and {inset:g} m of room is impossible there (plan with a larger margin)"
+            )
+        m = 0.5 * (a + b)
+        cover(a, m, depth + 1)
+        cover(m, b, depth + 1)
+
+    for a, b in zip(np.asarray(path[:-1], float), np.asarray(path[1:], float), strict=True):
+        cover(a, b, 0)
+    return np.array(pts), boxes
