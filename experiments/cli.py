@@ -32,17 +32,22 @@ def build_parser() -> argparse.ArgumentParser:
         cmd_fly,
         cmd_maps,
         cmd_plan,
+        cmd_sweep,
         cmd_trajectory,
     )
 
     parser = _Parser(prog="quadlab", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    cmd_maps.register(sub)
-    cmd_plan.register(sub)
-    cmd_trajectory.register(sub)
-    cmd_fly.register(sub)
-    cmd_compare.register(sub)
-    cmd_export.register(sub)
+    for command in (
+        cmd_maps,
+        cmd_plan,
+        cmd_trajectory,
+        cmd_fly,
+        cmd_compare,
+        cmd_export,
+        cmd_sweep,
+    ):
+        command.register(sub)
     return parser
 
 

@@ -33,7 +33,13 @@ def _work(c: Combination, out: str) -> dict[str, Any]:
         from quadlab.experiments.figures import flight_figure, time_series_figure
 
         base = Path(out) / f"{_slug(c.map)}_{c.trajectory}"
-        title = f"{keep['world'].name}: {c.trajectory} via {c.planner} ({row['status']}, flight {row['flight_time'] or float('nan'):.2f} s)"
+        ratio = (
+            f", {row['topp_ratio']:.2f}x the time-optimal bound" if row.get("topp_ratio") else ""
+        )
+        title = (
+            f"{keep['world'].name}: {c.trajectory} via {c.planner} ({row['status']}, "
+            f"flight {row['flight_time'] or float('nan'):.2f} s{ratio})"
+        )
         fig = flight_figure(
             keep["world"], keep["result"].plan.path, keep["result"].trajectory, keep["log"], title
         )
@@ -78,7 +84,12 @@ def run_compare(
     """
     combos = combinations(list(maps or bundled_names()), planners, trajectories, **settings)
     store = ResultStore(out)
-    todo = [c for c in combos if c.key not in store.done()]
+    done = store.done()
+    todo = [
+        c
+        for c in combos
+        if store.key({"map": c.map, "planner": c.planner, "trajectory": c.trajectory}) not in done
+    ]
     if jobs <= 1:
         for c in todo:
             row = _work(c, str(out))

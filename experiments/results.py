@@ -31,9 +31,22 @@ def _clean(v: Any) -> Any:
 
 
 class ResultStore:
-    """Rows of a run in ``folder`` (results.jsonl, results.json, results.csv)."""
+    """Rows of a run in ``folder`` (results.jsonl, results.json, results.csv).
 
-    def __init__(self, folder: str | Path) -> None:
+    Args:
+        folder: where the files live (created).
+        key_fields: the fields that identify a row (a row with a known key is done).
+        columns: CSV columns (default: compare's ROW_KEYS and wall_time).
+    """
+
+    def __init__(
+        self,
+        folder: str | Path,
+        key_fields: tuple[str, ...] = ("map", "planner", "trajectory"),
+        columns: tuple[str, ...] | None = None,
+    ) -> None:
+        self.key_fields = key_fields
+        self.columns = columns or (*ROW_KEYS, "wall_time")
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.journal = self.folder / "results.jsonl"
@@ -45,9 +58,13 @@ class ResultStore:
                 except json.JSONDecodeError:
                     continue  # a line cut by an interruption: that row runs again
 
-    def done(self) -> set[tuple[str, str, str]]:
-        """Keys (map, planner, trajectory) already finished."""
-        return {(r["map"], r["planner"], r["trajectory"]) for r in self.rows}
+    def key(self, row: dict[str, Any]) -> tuple:
+        """The key of a row (or of a job description with the same fields)."""
+        return tuple(json.dumps(row.get(k), sort_keys=True) for k in self.key_fields)
+
+    def done(self) -> set[tuple]:
+        """Keys already finished."""
+        return {self.key(r) for r in self.rows}
 
     def add(self, row: dict[str, Any]) -> None:
         """Append a finished row and rewrite the summaries atomically."""
@@ -62,7 +79,7 @@ class ResultStore:
     def write_summaries(self) -> None:
         _atomic_write(self.folder / "results.json", json.dumps(self.rows, indent=1) + "\n")
         buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=[*ROW_KEYS, "wall_time"], extrasaction="ignore")
+        w = csv.DictWriter(buf, fieldnames=list(self.columns), extrasaction="ignore")
         w.writeheader()
         for r in self.rows:
             w.writerow(r)
