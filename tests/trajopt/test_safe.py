@@ -139,3 +139,17 @@ def test_no_free_corridor_is_a_clear_error():
         safe_min_snap(w, np.array([w.start, w.goal]), 0.25)  # straight through the partition
     with pytest.raises(TrajoptError, match="allocation"):
         safe_min_snap(w, plan(w, shortcut=True).path, 0.25, allocation="magic")
+
+
+def test_optimized_trajectories_keep_margin_and_limits_on_shared_course_and_lab_maps(shared_dir):
+    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
+
+    names = ["test_maze", "test_window", "test_over_under", "test_saw", "test_lab_1", "test_lab_2", "test_lab_3"]
+    names += [f"maze_20{y}_{i}" for y in (22, 24, 26) for i in (1, 2, 3)]
+    for n in names:
+        w = load_world(shared_dir / f"{n}.json")
+        margin = w.margin if w.margin is not None else 0.25
+        r = make_trajectory(w, "min-snap", margin=margin, optimize_time=True)
+        assert r.check.ok and r.check.min_clearance >= margin, n
+        assert verify_trajectory(w, r.trajectory, margin).ok, n
+        assert check_limits(r.trajectory, AGGRESSIVE_LIMITS).ok, n
