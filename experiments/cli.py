@@ -57,6 +57,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
     except QuadlabError as exc:
+        from quadlab.planners import NoPathError
+
+        if isinstance(exc, NoPathError):  # a well-formed request without a solution
+            print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
+            return 1
         print(f"quadlab: error: {exc}".splitlines()[0], file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -11,13 +11,16 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import sys
 import time
 from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
-from quadlab.experiments.cmd_plan import add_planner_options
+from quadlab.experiments.cmd_plan import (
+    add_planner_options,
+    add_trajectory_options,
+    trajectory_from_args,
+)
 from quadlab.experiments.combos import TRAJECTORIES
 
 PACKAGES = (
@@ -52,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_planner_options(p)
     p.add_argument("--trajectory", required=True, choices=TRAJECTORIES)
-    p.add_argument("--speed", type=float, default=1.0, help="m/s (constant velocity, min-snap)")
+    add_trajectory_options(p, kind=False)
     p.add_argument("--out", required=True, help="folder to write")
     p.set_defaults(func=_export)
 
@@ -63,33 +66,14 @@ def _export(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     from quadlab.control import CRAZYFLIE, report_gains, simulate
     from quadlab.experiments.figures import flight_figure
-    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
-    from quadlab.maps import load_world
-    from quadlab.planners import NoPathError
+    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS
     from quadlab.trajopt import ExportError
     from quadlab.trajopt.exports import CRAZYFLIE_MAX_PIECES, write_crazyflie, write_csv
     from quadlab.trajopt.limits import check_limits
 
-    world = load_world(args.map)
     out = Path(args.out)
     optimized = args.trajectory == "min-snap-optimized"
-    try:
-        res = make_trajectory(
-            world,
-            "min-snap" if optimized else args.trajectory,
-            method=args.method,
-            speed=args.speed,
-            margin=args.margin,
-            optimize_time=optimized,
-            resolution=args.resolution,
-            time_limit=args.time_limit,
-            seed=args.seed,
-            start=args.start,
-            goal=args.goal,
-        )
-    except NoPathError as exc:
-        print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
-        return 1
+    world, res = trajectory_from_args(args, "min-snap" if optimized else args.trajectory, optimized)
     out.mkdir(parents=True, exist_ok=True)
     log = simulate(res.trajectory, world)
     write_csv(res.trajectory, out / "trajectory.csv")

@@ -4,26 +4,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from quadlab.control import simulate
-from quadlab.experiments.cmd_plan import add_planner_options
-from quadlab.experiments.pipeline import KINDS, make_trajectory
-from quadlab.maps import load_world
-from quadlab.planners import NoPathError
+from quadlab.experiments.cmd_plan import (
+    add_planner_options,
+    add_trajectory_options,
+    trajectory_from_args,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``fly`` command."""
     p = sub.add_parser("fly", help="plan, generate and fly a trajectory in simulation")
     add_planner_options(p)
-    p.add_argument("--kind", default="constant-velocity", choices=KINDS)
-    p.add_argument("--speed", type=float, default=1.0, help="m/s")
-    p.add_argument(
-        "--optimize-time",
-        action="store_true",
-        help="min-snap: collision-safe, time-optimised, scaled to the Crazyflie's limits",
-    )
+    add_trajectory_options(p)
     p.add_argument("--robot-radius", type=float, default=0.25, help="collision radius, m")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, help="PNG of the planned, commanded and flown paths")
@@ -31,25 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _fly(args: argparse.Namespace) -> int:
-    world = load_world(args.map)
-    try:
-        res = make_trajectory(
-            world,
-            args.kind,
-            method=args.method,
-            speed=args.speed,
-            margin=args.margin,
-            resolution=args.resolution,
-            time_limit=args.time_limit,
-            seed=args.seed,
-            altitude_weight=args.altitude_weight,
-            start=args.start,
-            goal=args.goal,
-            optimize_time=args.optimize_time,
-        )
-    except NoPathError as exc:
-        print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
-        return 1
+    world, res = trajectory_from_args(args)
     log = simulate(res.trajectory, world, robot_radius=args.robot_radius)
     out = {
         **log.summary(),

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from quadlab.maps import load_world
-from quadlab.planners import METHODS, NoPathError, plan
+from quadlab.planners import METHODS, plan
 
 
 def add_planner_options(p: argparse.ArgumentParser) -> None:
@@ -23,22 +22,49 @@ def add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--goal", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None)
 
 
-def run_planner(args: argparse.Namespace, shortcut: bool):
-    """Load the map and plan as the options say (errors propagate to the CLI's handler)."""
+def plan_options(args: argparse.Namespace) -> dict:
+    """The planner options of ``add_planner_options`` as keyword arguments of ``plan``."""
+    return {
+        "resolution": args.resolution,
+        "time_limit": args.time_limit,
+        "seed": args.seed,
+        "altitude_weight": args.altitude_weight,
+        "start": args.start,
+        "goal": args.goal,
+    }
+
+
+def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:
+    """Options of the commands that build a trajectory (trajectory, fly)."""
+    from quadlab.experiments.pipeline import KINDS
+
+    if kind:
+        p.add_argument("--kind", default="constant-velocity", choices=KINDS)
+        p.add_argument(
+            "--optimize-time",
+            action="store_true",
+            help="min-snap: collision-safe, time-optimised, scaled to the Crazyflie's limits",
+        )
+    p.add_argument("--speed", type=float, default=1.0, help="m/s")
+
+
+def trajectory_from_args(
+    args: argparse.Namespace, kind: str | None = None, optimize_time: bool | None = None
+):
+    """(world, TrajectoryResult) for the command's options (NoPathError goes to the CLI)."""
+    from quadlab.experiments.pipeline import make_trajectory
+
     world = load_world(args.map)
-    result = plan(
+    res = make_trajectory(
         world,
-        args.start,
-        args.goal,
+        kind or args.kind,
         method=args.method,
-        resolution=args.resolution,
+        speed=args.speed,
         margin=args.margin,
-        time_limit=args.time_limit,
-        seed=args.seed,
-        shortcut=shortcut,
-        altitude_weight=args.altitude_weight,
+        optimize_time=args.optimize_time if optimize_time is None else optimize_time,
+        **plan_options(args),
     )
-    return world, result
+    return world, res
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -51,11 +77,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    try:
-        _, r = run_planner(args, args.shortcut)
-    except NoPathError as exc:
-        print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
-        return 1
+    o = plan_options(args)
+    r = plan(
+        load_world(args.map),
+        o.pop("start"),
+        o.pop("goal"),
+        method=args.method,
+        margin=args.margin,
+        shortcut=args.shortcut,
+        **o,
+    )
     if args.json:
         print(json.dumps(r.to_dict()))
     else:

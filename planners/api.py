@@ -6,11 +6,11 @@ import time
 from dataclasses import replace
 
 import numpy as np
-from quadlab.maps import World, check_path
-from quadlab.planners.errors import NoPathError, PlanningError
+from quadlab.maps import World
+from quadlab.planners.errors import PlanningError
 from quadlab.planners.grid_search import GRID_METHODS, grid_search
 from quadlab.planners.ompl_adapter import OMPL_PLANNERS
-from quadlab.planners.result import PlanResult, polyline_length
+from quadlab.planners.result import PlanResult, polyline_length, verified_path
 from quadlab.planners.sampling import sampling_plan
 from quadlab.planners.shortcut import shortcut_path
 
@@ -86,9 +86,7 @@ def plan(
         )
     if shortcut:
         path = shortcut_path(world, res.path, margin)
-        verdict = check_path(world, path, margin)
-        if not verdict.ok:
-            raise NoPathError("shortcut path failed the margin check", reason="unverified")
+        verdict = verified_path(world, path, margin, "the shortcut path")
         res = replace(
             res,
             path=path,

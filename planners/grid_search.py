@@ -10,12 +10,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from quadlab.maps import MapError, OccupancyGrid, World, check_path
+from quadlab.maps import MapError, OccupancyGrid, World
 from quadlab.planners._search_kernel import best_first_search
 from quadlab.planners.altitude import height_above_support
 from quadlab.planners.endpoints import check_endpoint, snap_to_grid
 from quadlab.planners.errors import NoPathError, PlanningError
-from quadlab.planners.result import PlanResult, polyline_length
+from quadlab.planners.result import PlanResult, polyline_length, verified_path
 
 _NO_COST = np.zeros((1, 1, 1))
 GRID_METHODS = ("astar", "dijkstra")
@@ -84,12 +84,7 @@ def grid_search(
     keep = np.ones(len(path), dtype=bool)
     keep[1:] = np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-12
     path = path[keep]
-    verdict = check_path(world, path, margin)
-    if not verdict.ok:  # cannot happen by construction; never return an unchecked path
-        raise NoPathError(
-            f"{method} path failed the margin check at segment {verdict.first_violation}",
-            reason="unverified",
-        )
+    verdict = verified_path(world, path, margin, f"{method} path")
     snap = (
         float(np.linalg.norm(path[1] - s) + np.linalg.norm(path[-1] - path[-2]))
         if len(path) > 2

@@ -53,3 +53,19 @@ class PlanResult:
 def polyline_length(path: np.ndarray) -> float:
     """Length (m) of the polyline through the (N, 3) vertices."""
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
+
+
+def verified_path(world, path: np.ndarray, margin: float, what: str):
+    """The collision layer's MarginCheck of ``path``; raises NoPathError ("unverified")
+    rather than let a path that fails it out of the planners."""
+    from quadlab.maps import check_path
+    from quadlab.planners.errors import NoPathError
+
+    verdict = check_path(world, path, margin)
+    if not verdict.ok:
+        raise NoPathError(
+            f"{what} failed the margin check at segment {verdict.first_violation} "
+            f"(clearance {verdict.min_clearance:.4f} m < {margin:g} m)",
+            reason="unverified",
+        )
+    return verdict

@@ -5,11 +5,11 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from quadlab.maps import World, check_path
+from quadlab.maps import World
 from quadlab.planners.endpoints import check_endpoint
 from quadlab.planners.errors import NoPathError, PlanningError
 from quadlab.planners.ompl_adapter import OMPL_PLANNERS, OmplQuery, solve, solve_isolated
-from quadlab.planners.result import PlanResult, polyline_length
+from quadlab.planners.result import PlanResult, polyline_length, verified_path
 
 
 def sampling_plan(
@@ -76,13 +76,7 @@ def sampling_plan(
         )
     path = out.path
     path[0], path[-1] = s, g
-    verdict = check_path(world, path, margin)
-    if not verdict.ok:
-        raise NoPathError(
-            f"{method} path failed the margin check at segment {verdict.first_violation} "
-            f"(clearance {verdict.min_clearance:.4f} m < {margin:g} m)",
-            reason="unverified",
-        )
+    verdict = verified_path(world, path, margin, f"{method} path")
     return PlanResult(
         path=path,
         length=polyline_length(path),

@@ -144,7 +144,15 @@ def test_no_free_corridor_is_a_clear_error():
 def test_optimized_trajectories_keep_margin_and_limits_on_shared_course_and_lab_maps(shared_dir):
     from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
 
-    names = ["test_maze", "test_window", "test_over_under", "test_saw", "test_lab_1", "test_lab_2", "test_lab_3"]
+    names = [
+        "test_maze",
+        "test_window",
+        "test_over_under",
+        "test_saw",
+        "test_lab_1",
+        "test_lab_2",
+        "test_lab_3",
+    ]
     names += [f"maze_20{y}_{i}" for y in (22, 24, 26) for i in (1, 2, 3)]
     for n in names:
         w = load_world(shared_dir / f"{n}.json")
