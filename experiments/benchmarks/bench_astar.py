@@ -180,11 +180,11 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'method':45s} {'median ms':>10s} {'x quadlab':>10s}")
     for name, t in rows.items():
         print(f"{name:45s} {t * 1e3:10.2f} {t / ref:10.1f}")
-    print("\nfresh process, first call (imports excluded), and peak RSS growth:")
+    print("\nfresh process per method: first call (imports excluded) and the process's peak RSS:")
     for m in ("quadlab", "heapq", "mcp") if mcost is not None else ("quadlab", "heapq"):
         f = _fresh(m, args.map)
         print(
-            f"  {m:10s} first call {f['first_call_s'] * 1e3:8.1f} ms   RSS growth {f['rss_growth_mb']:7.1f} MB"
+            f"  {m:10s} first call {f['first_call_s'] * 1e3:8.1f} ms   peak RSS {f['peak_rss_mb']:7.1f} MB"
         )
     print(
         f"\nsearch-core memory: {grid.occupied.size * 17 / 1e6:.1f} MB for {grid.occupied.size} voxels "

@@ -42,9 +42,14 @@ def assemble(problem: MinDerivativeProblem) -> SparseQP:
         return (np.asarray(i)[..., None] * 3 + np.asarray(a)[..., None]) * nc + np.arange(nc)
 
     # cost
-    h0 = cost_hessian(d, r)
-    blocks = [sp.csr_matrix(2.0 * t[i] ** (1 - 2 * r) * h0) for i in range(m) for _ in range(3)]
-    p_mat = sp.block_diag(blocks, format="csc")
+    h0 = np.asarray(cost_hessian(d, r))
+    scale = np.repeat(2.0 * t ** (1 - 2 * r), 3)  # one block per (segment, axis)
+    base = np.arange(m * 3)[:, None, None] * nc
+    prow = np.broadcast_to(base + np.arange(nc)[None, :, None], (m * 3, nc, nc))
+    pcol = np.broadcast_to(base + np.arange(nc)[None, None, :], (m * 3, nc, nc))
+    pval = scale[:, None, None] * h0[None]
+    nz = pval != 0
+    p_mat = sp.csc_matrix((pval[nz], (prow[nz], pcol[nz])), shape=(nvar, nvar))
 
     rows_i, cols_i, vals_i, lo, hi = [], [], [], [], []
     nrow = 0
