@@ -6,7 +6,7 @@ import time
 from dataclasses import dataclass
 
 from quadlab.maps import MarginCheck, World
-from quadlab.planners import PlanResult, plan
+from quadlab.planners import NoPathError, PlanResult, plan
 from quadlab.trajopt import PiecewisePolynomial, TrajoptError, constant_velocity, min_snap
 from quadlab.trajopt.limits import DynamicLimits, check_limits
 from quadlab.trajopt.safe import safe_min_snap
@@ -17,7 +17,7 @@ KINDS = ("constant-velocity", "min-snap")
 shortcut waypoints (distance / speed times, or with ``optimize_time`` the collision-safe,
 time-optimised and limit-scaled minimum snap of ``trajopt.safe``)."""
 
-TRACKING_ALLOWANCE = 0.03
+TRACKING_ALLOWANCE = 0.05
 """m added to the flown margin for the optimised trajectory (the controller's tracking error
 eats into the clearance); the planner keeps another PLANNING_SLACK so the polynomial has room."""
 PLANNING_SLACK = 0.02
@@ -84,10 +84,18 @@ def make_trajectory(
     if optimize_time and kind != "min-snap":
         raise TrajoptError("optimize_time applies to the min-snap kind only")
     if optimize_time:
-        traj_margin, plan_margin = optimized_margins(
-            world, margin, plan_options.get("start"), plan_options.get("goal")
-        )
-        p = plan(world, method=method, margin=plan_margin, shortcut=True, **plan_options)
+        # the extra clearance is worth having where the map has room for it: a map too narrow
+        # for it falls back to half of it, then to none
+        for allowance in (TRACKING_ALLOWANCE, TRACKING_ALLOWANCE / 2, 0.0):
+            traj_margin, plan_margin = optimized_margins(
+                world, margin, plan_options.get("start"), plan_options.get("goal"), allowance
+            )
+            try:
+                p = plan(world, method=method, margin=plan_margin, shortcut=True, **plan_options)
+                break
+            except NoPathError:
+                if allowance == 0.0:
+                    raise
         safe = safe_min_snap(world, p.path, traj_margin, limits or AGGRESSIVE_LIMITS)
         return TrajectoryResult(
             "min-snap-optimized", p, safe.trajectory, safe.generation_time, safe.margin_check
@@ -106,7 +114,11 @@ def make_trajectory(
 
 
 def optimized_margins(
-    world: World, margin: float, start: object = None, goal: object = None
+    world: World,
+    margin: float,
+    start: object = None,
+    goal: object = None,
+    allowance: float = TRACKING_ALLOWANCE,
 ) -> tuple[float, float]:
     """(trajectory margin, planning margin) for a flown ``margin``: TRACKING_ALLOWANCE and
     PLANNING_SLACK are added where the start and goal are clear enough to allow it."""
@@ -115,5 +127,7 @@ def optimized_margins(
     ends = margin
     if s is not None and g is not None:
         ends = min(float(world.clearance(s)), float(world.clearance(g))) - 1e-3
-    traj_margin = max(margin, min(margin + TRACKING_ALLOWANCE, ends))
+    # the planner keeps PLANNING_SLACK more than the trajectory wherever the endpoints allow,
+    # so the polynomial has room to curve (with no slack, insertion could never converge)
+    traj_margin = max(margin, min(margin + allowance, ends - PLANNING_SLACK))
     return traj_margin, max(traj_margin, min(traj_margin + PLANNING_SLACK, ends))

@@ -141,6 +141,12 @@ def safe_min_snap(
         bad = _violating_segments(world, traj, margin, spacing)
         if len(bad) == 0:
             break
+        if len(wps) + len(bad) > 4 * len(path) + 64:
+            raise TrajoptError(
+                f"no clear minimum-snap trajectory: {inserted} waypoints inserted and segments "
+                f"{bad.tolist()} still come within {margin:g} m of an obstacle (the path leaves no "
+                "room between its own clearance and the margin: plan with a larger margin)"
+            )
         mids = 0.5 * (wps[bad] + wps[bad + 1])
         wps = np.insert(wps, bad + 1, mids, axis=0)
         inserted += len(bad)
