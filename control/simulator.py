@@ -144,19 +144,19 @@ def _first_contact(world: World, pos: np.ndarray, radius: float) -> tuple[float,
         return float("inf"), (int(below[0]) if len(below) else None)
     step = np.linalg.norm(np.diff(pos, axis=0), axis=1)
     pc = np.asarray(points_clearance(pos, boxes))
-    # a segment can only come closer than min(endpoint clearances) - length / 2
+    # clearance is 1-Lipschitz: no point of a segment is closer than min(endpoints) - length / 2.
+    # Only segments whose bound is under the radius, or near the smallest bound (the minimum
+    # lies within one step of it), need the exact value.
     lower = np.minimum(pc[:-1], pc[1:]) - 0.5 * step
-    cutoff = min(lower.min() + step.max(), radius) if len(lower) else radius
-    cand = np.nonzero((lower <= max(cutoff, radius)) | (lower <= lower.min() + step.max()))[0]
+    cand = np.nonzero(lower <= max(radius, lower.min() + step.max()))[0]
     exact = np.full(len(step), np.inf)
     exact[cand] = segments_clearance(pos[cand], pos[cand + 1], boxes)
-    seg_min = np.where(np.isinf(exact), lower, exact)
     hits = np.nonzero(exact < radius)[0]
     below = np.nonzero(pos[:, 2] < world.lower[2])[0]
     first = int(hits[0]) if len(hits) else None
     if len(below) and (first is None or below[0] < first):
         first = int(below[0])
-    return float(np.min(seg_min)), first
+    return float(exact.min()), first
 
 
 def simulate(

@@ -97,24 +97,20 @@ def world_from_dict(doc: Any, source: str = "<dict>", name: str | None = None) -
         margin = float(margin)
 
     try:
-        return _build(source, name, doc, b, blocks, colors, bextras, res, margin, point)
-    except MapError as exc:
+        return World(
+            bounds=b,
+            blocks=np.array(blocks, dtype=float).reshape(-1, 6),
+            colors=tuple(colors),
+            start=point("start"),
+            goal=point("goal"),
+            resolution=res,
+            margin=margin,
+            name=name or source,
+            extras={k: v for k, v in doc.items() if k not in _KNOWN},
+            block_extras=tuple(bextras),
+        )
+    except MapError as exc:  # a field check inside World: name this source
         raise MapError(source, exc.field, exc.problem) from None
-
-
-def _build(source, name, doc, b, blocks, colors, bextras, res, margin, point) -> World:
-    return World(
-        bounds=b,
-        blocks=np.array(blocks, dtype=float).reshape(-1, 6),
-        colors=tuple(colors),
-        start=point("start"),
-        goal=point("goal"),
-        resolution=res,
-        margin=margin,
-        name=name or source,
-        extras={k: v for k, v in doc.items() if k not in _KNOWN},
-        block_extras=tuple(bextras),
-    )
 
 
 def world_from_json(text: str, source: str = "<string>", name: str | None = None) -> World:
