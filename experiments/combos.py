@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import simulate
-from quadlab.experiments.pipeline import make_trajectory
+from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, flight_problem, make_trajectory
 from quadlab.maps import load_world
 from quadlab.maps.errors import QuadlabError
 from quadlab.trajopt.limits import check_limits
@@ -93,8 +93,9 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
         )
         log = simulate(res.trajectory, world)
         s = log.summary()
+        problem = flight_problem(s, c.margin)
         row.update(
-            success=bool(s["success"] and s["min_clearance"] >= c.margin),
+            success=problem is None,
             status=s["status"],
             flight_time=s["flight_time"],
             flight_distance=s["flight_distance"],
@@ -104,7 +105,7 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             max_tracking_error=s["max_tracking_error"],
             rms_tracking_error=s["rms_tracking_error"],
             sim_wall_time=s["sim_wall_time"],
-            peak_thrust_ratio=check_limits(res.trajectory, _limits()).peak_thrust_ratio,
+            peak_thrust_ratio=check_limits(res.trajectory, AGGRESSIVE_LIMITS).peak_thrust_ratio,
             duration=res.trajectory.duration,
             path_length=res.plan.length,
         )
@@ -112,16 +113,13 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             row["reason"] = (
                 f"trajectory comes within {res.check.min_clearance:.3f} m of an obstacle"
             )
-        elif s["status"] != "completed":
-            row["reason"] = f"flight {s['status']}"
-        elif s["min_clearance"] < c.margin:
-            row["reason"] = f"flown clearance {s['min_clearance']:.3f} m < margin {c.margin:g} m"
+        else:
+            row["reason"] = problem
         if c.topp and c.trajectory.startswith("min-snap") and np.isfinite(s["flight_time"]):
             from quadlab.trajopt.topp import time_optimal_bound
 
-            lim = _limits()
             row["topp_ratio"] = s["flight_time"] / time_optimal_bound(
-                res.trajectory, lim.thrust_accel
+                res.trajectory, AGGRESSIVE_LIMITS.thrust_accel
             )
         if keep is not None:
             keep.update(world=world, result=res, log=log)
@@ -135,9 +133,3 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
         )
     row["wall_time"] = time.perf_counter() - t0
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
-
-
-def _limits():
-    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS
-
-    return AGGRESSIVE_LIMITS

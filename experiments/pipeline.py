@@ -48,7 +48,6 @@ class TrajectoryResult:
             "segments": self.trajectory.num_segments,
             "generation_time": self.generation_time,
             "planning_time": self.plan.planning_time,
-            "peak_speed": self.trajectory.max_speed(),
             "min_clearance": self.check.min_clearance,
             "margin": self.check.margin,
             "keeps_margin": self.check.ok,
@@ -131,3 +130,14 @@ def optimized_margins(
     # so the polynomial has room to curve (with no slack, insertion could never converge)
     traj_margin = max(margin, min(margin + allowance, ends - PLANNING_SLACK))
     return traj_margin, max(traj_margin, min(traj_margin + PLANNING_SLACK, ends))
+
+
+def flight_problem(summary: dict, margin: float) -> str | None:
+    """Why a simulated flight (``FlightLog.summary()``) does not count as a success at
+    ``margin`` m: it did not complete and stay at the goal, or flew closer than the margin.
+    None when it counts."""
+    if not summary["success"]:
+        return f"flight {summary['status']}"
+    if summary["min_clearance"] < margin:
+        return f"flown clearance {summary['min_clearance']:.3f} m < margin {margin:g} m"
+    return None

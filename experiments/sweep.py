@@ -187,7 +187,7 @@ def run_point(job: dict[str, Any]) -> dict[str, Any]:
     from dataclasses import replace
 
     from quadlab.control import Disturbances, SE3Controller, report_gains, simulate
-    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
+    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, flight_problem, make_trajectory
     from quadlab.maps import load_world
 
     p = job["point"]
@@ -220,14 +220,13 @@ def run_point(job: dict[str, Any]) -> dict[str, Any]:
         ctrl = SE3Controller(gains=report_gains(settling_time=p["settling_time"]))
         log = simulate(res.trajectory, w, controller=ctrl, disturbances=dist)
         s = log.summary()
+        problem = flight_problem(s, p["margin"])
         row.update(
-            success=bool(s["success"] and s["min_clearance"] >= p["margin"]),
+            success=problem is None,
             flight_time=s["flight_time"],
             min_clearance=s["min_clearance"],
-            reason=None if s["success"] else s["status"],
+            reason=problem,
         )
-        if s["success"] and s["min_clearance"] < p["margin"]:
-            row["reason"] = f"flown clearance {s['min_clearance']:.3f} m < margin {p['margin']}"
     except QuadlabError as exc:
         row["reason"] = str(exc).splitlines()[0]
     return row

@@ -19,7 +19,13 @@ from quadlab.maps import CollisionChecker, MarginCheck, World
 from quadlab.maps.clearance import points_clearance
 from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.generators import distance_over_speed, drop_repeated_points
-from quadlab.trajopt.limits import DynamicLimits, LimitReport, check_limits, scale_to_limits
+from quadlab.trajopt.limits import (
+    GRAVITY,
+    DynamicLimits,
+    LimitReport,
+    check_limits,
+    scale_to_limits,
+)
 from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solve import solve
 from quadlab.trajopt.time_allocation import optimize_times, trapezoidal_times
@@ -74,7 +80,7 @@ def _times(
 ) -> np.ndarray:
     if allocation == "distance":
         return distance_over_speed(wps, speed)
-    a_max = np.sqrt(max(limits.thrust_accel**2 - 9.81**2, 1e-6))
+    a_max = np.sqrt(max(limits.thrust_accel**2 - GRAVITY**2, 1e-6))
     trap = trapezoidal_times(wps, limits.max_speed, a_max)
     return trap if allocation == "trapezoidal" else optimize_times(wps, trap, weight)
 
