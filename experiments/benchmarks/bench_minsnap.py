@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> None:
         for name, (sec, out) in rows.items():
             cost = None
             if name.startswith("quadlab closed form (kernel)"):
-                cost = out[1]
+                cost = out[2]
             elif name.startswith("quadlab"):
                 cost = out.cost
             elif name.startswith("spline"):

@@ -40,6 +40,25 @@ def test_backends_agree(order):
         )
 
 
+
+@pytest.mark.parametrize("order", [2, 3, 4, 6])
+def test_closed_form_with_moving_ends_and_uneven_times_matches_clarabel(order):
+    """Moving end states, 0.3-3x times, waypoints far from the origin (the solve works on
+    position differences): the closed form's cost (from the solve's identity J = f'Hf -
+    u'y, not from the coefficients) agrees with the interior-point QP to 1e-8."""
+    rng = np.random.default_rng(40 + order)
+    base = random_problem(30 + order, m=20, order=order)
+    w = base.waypoints + np.array([1e3, -2e3, 5e2])
+    t = base.durations * rng.uniform(0.3, 3.0, len(base.durations))
+    sd, ed = rng.normal(size=(2, order - 1, 3))
+    p = MinDerivativeProblem(w, t, order, sd, ed)
+    cf, ref = solve(p), solve(p, "clarabel")
+    assert cf.cost == pytest.approx(ref.cost, rel=1e-8)
+    tt = np.linspace(0, cf.trajectory.duration, 400)
+    np.testing.assert_allclose(cf.trajectory(tt), ref.trajectory(tt), rtol=0, atol=1e-5)
+    np.testing.assert_allclose(cf.trajectory(0.0, 1), sd[0], atol=1e-9)
+    np.testing.assert_allclose(cf.trajectory(cf.trajectory.duration, 1), ed[0], atol=1e-9)
+
 @pytest.mark.parametrize("order", [2, 3, 4])
 def test_continuity_up_to_2r_minus_2_and_interpolation(order):
     s = solve(random_problem(10 + order, order=order)).trajectory

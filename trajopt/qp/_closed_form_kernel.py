@@ -1,8 +1,19 @@
-"""The compiled core of the closed-form backend (numba, cached): a block-tridiagonal solve
-in the free endpoint derivatives, linear in the number of segments.
+"""The compiled core of the closed-form backend (numba, cached): block elimination in the
+free endpoint derivatives, linear in the number of segments.
 
-Written with explicit loops over the small (r - 1) x (r - 1) blocks so that nothing is
-allocated per segment.
+Segment i of duration T has cost ``e^T H e`` in its real endpoint derivatives
+``e = [p^(k)(0), k < r; p^(k)(T), k < r]`` with ``H[p, q] = hd[p, q] T^(1 - 2r + p%r + q%r)``
+(``hd``: the normalised Hessian). Knot j's free derivatives u_j (orders 1..r-1, per axis)
+couple only to knots j -1 and j + 1, so the normal equations are block tridiagonal with
+(r - 1) x (r - 1) blocks shared by the three axes: solved by one forward elimination and
+one back substitution. Since H[:, r] = -H[:, 0] (a constant offset has no r-th derivative),
+positions enter only through differences, which keeps far-from-origin waypoints exact.
+
+The optimal cost follows from the solve: J = f^T H_ff f - u^T y for the fixed values f,
+the free u and the right-hand side y = -H_uf f, so no per-segment quadratic is summed.
+
+The body is generic in r; one small compiled entry per r passes r as a constant so that
+LLVM unrolls the block loops (twice as fast as a runtime r).
 """
 
 from __future__ import annotations
@@ -11,167 +22,246 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def _inv_spd_into(a, out, work):
-    """out = inverse of the small symmetric positive-definite a (Gauss-Jordan, no pivoting)."""
-    n = a.shape[0]
-    for i in range(n):
-        for j in range(n):
-            work[i, j] = a[i, j]
-            out[i, j] = 1.0 if i == j else 0.0
-    for c in range(n):
-        p = 1.0 / work[c, c]
-        for j in range(n):
-            work[c, j] *= p
-            out[c, j] *= p
-        for r in range(n):
-            if r != c:
-                f = work[r, c]
-                if f != 0.0:
-                    for j in range(n):
-                        work[r, j] -= f * work[c, j]
-                        out[r, j] -= f * out[c, j]
+@njit(cache=True, fastmath=True, inline="always")
+def _powers(t, n, pw):
+    """pw[e] = t^(e + 1 - n) for e = 0 .. n - 2 (n = 2r)."""
+    inv = 1.0 / t
+    pw[n - 2] = inv
+    for e in range(n - 3, -1, -1):
+        pw[e] = pw[e + 1] * inv
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _blocks(hd, r, t, pw, a, bb, c, gs, ge):
+    """Blocks of segment H for duration t: a start-start, bb end-end, c start-end (free
+    orders 1..r-1) and the position couplings gs (start rows), ge (end rows)."""
+    _powers(t, 2 * r, pw)
+    for p in range(r - 1):
+        gs[p] = hd[1 + p, 0] * pw[1 + p]
+        ge[p] = hd[r + 1 + p, 0] * pw[1 + p]
+        for q in range(r - 1):
+            s = pw[2 + p + q]
+            a[p, q] = hd[1 + p, 1 + q] * s
+            bb[p, q] = hd[r + 1 + p, r + 1 + q] * s
+            c[p, q] = hd[1 + p, r + 1 + q] * s
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _solve_free(durations, d, hd, r):
+    """Fill d[1..m-1, 1..r-1] with the optimal free derivatives; returns u^T y."""
+    m = durations.shape[0]
+    b = r - 1
+    nf = m - 1
+    if b == 0 or nf == 0:
+        return 0.0
+    pw = np.empty(2 * r)
+    a_cur = np.empty((b, b))
+    b_prev = np.empty((b, b))
+    b_cur = np.empty((b, b))
+    c_prev = np.empty((b, b))
+    c_cur = np.empty((b, b))
+    gs = np.empty(b)
+    ge_prev = np.empty(b)
+    ge_cur = np.empty(b)
+    w = np.empty((nf, b, b))  # D'_j^-1 C_j
+    z = np.empty((nf, b, 3))  # D'_j^-1 y'_j
+    y0 = np.empty((nf, b, 3))  # the right-hand side before elimination
+    work = np.empty((b, 2 * b + 3))  # [D'_j | y'_j | C_j]
+    _blocks(hd, r, durations[0], pw, a_cur, b_prev, c_prev, gs, ge_prev)
+    for j in range(1, m):
+        fj = j - 1
+        _blocks(hd, r, durations[j], pw, a_cur, b_cur, c_cur, gs, ge_cur)
+        for p in range(b):
+            for ax in range(3):
+                dp0 = d[j - 1, 0, ax] - d[j, 0, ax]
+                dp1 = d[j, 0, ax] - d[j + 1, 0, ax]
+                s = -(ge_prev[p] * dp0 + gs[p] * dp1)
+                if j == 1:
+                    for q in range(b):
+                        s -= c_prev[q, p] * d[0, 1 + q, ax]
+                if j == m - 1:
+                    for q in range(b):
+                        s -= c_cur[p, q] * d[m, 1 + q, ax]
+                y0[fj, p, ax] = s
+        for p in range(b):
+            for q in range(b):
+                s = b_prev[p, q] + a_cur[p, q]
+                if j > 1:
+                    for u in range(b):
+                        s -= c_prev[u, p] * w[fj - 1, u, q]
+                work[p, q] = s
+            for ax in range(3):
+                s = y0[fj, p, ax]
+                if j > 1:
+                    for u in range(b):
+                        s -= c_prev[u, p] * z[fj - 1, u, ax]
+                work[p, b + ax] = s
+            for q in range(b):
+                work[p, b + 3 + q] = c_cur[p, q]
+        # D'_j is symmetric positive definite: elimination without pivoting
+        for col in range(b):
+            piv = 1.0 / work[col, col]
+            for row in range(col + 1, b):
+                f = work[row, col] * piv
+                for k in range(col + 1, 2 * b + 3):
+                    work[row, k] -= f * work[col, k]
+        for col in range(b - 1, -1, -1):
+            piv = 1.0 / work[col, col]
+            for ax in range(3):
+                s = work[col, b + ax]
+                for k in range(col + 1, b):
+                    s -= work[col, k] * z[fj, k, ax]
+                z[fj, col, ax] = s * piv
+            if j < m - 1:
+                for q in range(b):
+                    s = work[col, b + 3 + q]
+                    for k in range(col + 1, b):
+                        s -= work[col, k] * w[fj, k, q]
+                    w[fj, col, q] = s * piv
+        b_prev, b_cur = b_cur, b_prev
+        c_prev, c_cur = c_cur, c_prev
+        ge_prev, ge_cur = ge_cur, ge_prev
+    uy = 0.0
+    for fj in range(nf - 1, -1, -1):
+        for p in range(b):
+            for ax in range(3):
+                s = z[fj, p, ax]
+                if fj < nf - 1:
+                    for q in range(b):
+                        s -= w[fj, p, q] * d[fj + 2, 1 + q, ax]
+                d[fj + 1, 1 + p, ax] = s
+                uy += s * y0[fj, p, ax]
+    return uy
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _fixed_cost(durations, d, hd, r, pw):
+    """f^T H_ff f: position differences everywhere, end derivatives on the end segments."""
+    m = durations.shape[0]
+    b = r - 1
+    total = 0.0
+    for i in range(m):
+        _powers(durations[i], 2 * r, pw)
+        for ax in range(3):
+            dp = d[i, 0, ax] - d[i + 1, 0, ax]
+            s = hd[0, 0] * pw[0] * dp * dp
+            if i == 0:
+                for p in range(b):
+                    v = d[0, 1 + p, ax]
+                    s += 2.0 * hd[1 + p, 0] * pw[1 + p] * v * dp
+                    for q in range(b):
+                        s += hd[1 + p, 1 + q] * pw[2 + p + q] * v * d[0, 1 + q, ax]
+            if i == m - 1:
+                for p in range(b):
+                    v = d[m, 1 + p, ax]
+                    s += 2.0 * hd[r + 1 + p, 0] * pw[1 + p] * v * dp
+                    for q in range(b):
+                        s += hd[r + 1 + p, r + 1 + q] * pw[2 + p + q] * v * d[m, 1 + q, ax]
+                    if i == 0:
+                        for q in range(b):
+                            s += 2.0 * hd[1 + q, r + 1 + p] * pw[2 + p + q] * d[0, 1 + q, ax] * v
+            total += s
+    return total
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
+    m = durations.shape[0]
+    n = 2 * r
+    d = np.empty((m + 1, r, 3))  # derivatives of orders 0..r-1 at every knot
+    for j in range(m + 1):
+        for ax in range(3):
+            d[j, 0, ax] = waypoints[j, ax]
+    for k in range(r - 1):
+        for ax in range(3):
+            d[0, k + 1, ax] = start_d[k, ax]
+            d[m, k + 1, ax] = end_d[k, ax]
+    uy = _solve_free(durations, d, hd, r)
+    pw = np.empty(n)
+    cost = _fixed_cost(durations, d, hd, r, pw) - uy
+    breaks = np.empty(m + 1)
+    breaks[0] = 0.0
+    coeffs = np.empty((m, n, 4))
+    en = np.empty((n, 3))
+    for i in range(m):
+        for k in range(n):
+            coeffs[i, k, 3] = 0.0  # yaw
+        t = durations[i]
+        breaks[i + 1] = breaks[i] + t
+        inv = 1.0 / t
+        tk = 1.0
+        for k in range(r):
+            for ax in range(3):
+                coeffs[i, k, ax] = d[i, k, ax] * ainv[k, k]  # c_k = p^(k)(0) / k!
+                en[k, ax] = d[i, k, ax] * tk
+                en[r + k, ax] = d[i + 1, k, ax] * tk
+            tk *= t
+        ik = 1.0 / tk  # T^-r
+        for p in range(r, n):
+            for ax in range(3):
+                s = 0.0
+                for q in range(n):
+                    s += ainv[p, q] * en[q, ax]
+                coeffs[i, p, ax] = s * ik
+            ik *= inv
+    return breaks, coeffs, cost
+
+
+# One compiled entry per order: r is a constant inside each, so the block loops unroll.
+@njit(cache=True, fastmath=True)
+def _r1(durations, waypoints, start_d, end_d, hd, ainv):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 1)
 
 
 @njit(cache=True, fastmath=True)
-def closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
+def _r2(durations, waypoints, start_d, end_d, hd, ainv):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 2)
+
+
+@njit(cache=True, fastmath=True)
+def _r3(durations, waypoints, start_d, end_d, hd, ainv):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 3)
+
+
+@njit(cache=True, fastmath=True)
+def _r4(durations, waypoints, start_d, end_d, hd, ainv):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 4)
+
+
+@njit(cache=True, fastmath=True)
+def _r5(durations, waypoints, start_d, end_d, hd, ainv):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 5)
+
+
+@njit(cache=True, fastmath=True)
+def _r6(durations, waypoints, start_d, end_d, hd, ainv):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 6)
+
+
+_ENTRIES = (None, _r1, _r2, _r3, _r4, _r5, _r6)
+
+
+def closed_form(
+    durations: np.ndarray,
+    waypoints: np.ndarray,
+    start_d: np.ndarray,
+    end_d: np.ndarray,
+    hd: np.ndarray,
+    ainv: np.ndarray,
+    r: int,
+) -> tuple[np.ndarray, np.ndarray, float]:
     """Minimum-derivative trajectory with fixed positions and end derivatives.
 
     Args:
-        durations: (M,) segment times, s.
-        waypoints: (M + 1, 3).
+        durations: (M,) segment times, s (> 0, checked by the caller).
+        waypoints: (M + 1, 3) positions, m.
         start_d, end_d: (r - 1, 3) derivatives of orders 1..r-1 at the ends.
         hd: (2r, 2r) cost Hessian in normalised endpoint derivatives.
         ainv: (2r, 2r) inverse of the normalised endpoint matrix.
-        r: derivative order.
+        r: derivative order, 1..6.
 
     Returns:
-        (coefficients (M, 2r, 4) in powers of local time, the last axis x, y, z and a zero
-        yaw; cost summed over axes).
+        (breaks (M + 1,) s; coefficients (M, 2r, 4) in ascending powers of local time, the
+        last axis x, y, z and a zero yaw; the cost summed over the axes).
     """
-    m = durations.shape[0]
-    n = 2 * r
-    b = r - 1
-    x = np.zeros((m + 1, r, 3))
-    for j in range(m + 1):
-        for a in range(3):
-            x[j, 0, a] = waypoints[j, a]
-    for k in range(b):
-        for a in range(3):
-            x[0, k + 1, a] = start_d[k, a]
-            x[m, k + 1, a] = end_d[k, a]
-    # tpow[i, k] = T_i^k for k in 0..2r; hs[i] = real-endpoint Hessian of segment i
-    tpow = np.empty((m, n + 1))
-    hs = np.empty((m, n, n))
-    for i in range(m):
-        t = durations[i]
-        tpow[i, 0] = 1.0
-        for k in range(1, n + 1):
-            tpow[i, k] = tpow[i, k - 1] * t
-        base = t / tpow[i, n]  # T^(1 - 2r)
-        for p in range(n):
-            bp = base * tpow[i, p - r if p >= r else p]
-            for q in range(p, n):
-                v = hd[p, q] * bp * tpow[i, q - r if q >= r else q]
-                hs[i, p, q] = v
-                hs[i, q, p] = v
-    nf = m - 1
-    if b > 0 and nf > 0:
-        dg = np.zeros((nf, b, b))
-        off = np.zeros((nf, b, b))
-        y = np.zeros((nf, b, 3))
-        for i in range(m):
-            # gradient contribution of the fixed values: g = H_i e_fixed (free entries are 0)
-            hi = hs[i]
-            if i >= 1:
-                for p in range(1, r):
-                    for a in range(3):
-                        g0 = 0.0
-                        for q in range(r):
-                            g0 += hi[p, q] * x[i, q, a] + hi[p, r + q] * x[i + 1, q, a]
-                        y[i - 1, p - 1, a] -= g0
-                    for q in range(b):
-                        dg[i - 1, p - 1, q] += hi[p, 1 + q]
-            if i + 1 <= m - 1:
-                for p in range(1, r):
-                    for a in range(3):
-                        g1 = 0.0
-                        for q in range(r):
-                            g1 += hi[r + p, q] * x[i, q, a] + hi[r + p, r + q] * x[i + 1, q, a]
-                        y[i, p - 1, a] -= g1
-                    for q in range(b):
-                        dg[i, p - 1, q] += hi[r + p, r + 1 + q]
-                if i >= 1:
-                    for p in range(b):
-                        for q in range(b):
-                            off[i - 1, p, q] += hi[1 + p, r + 1 + q]
-        # block Thomas (the matrix is symmetric positive definite)
-        dinv = np.empty((nf, b, b))
-        work = np.empty((b, b))
-        lmat = np.empty((b, b))
-        _inv_spd_into(dg[0], dinv[0], work)
-        for j in range(1, nf):
-            # L = off[j-1]^T dinv[j-1]; dg[j] -= L off[j-1]; y[j] -= L y[j-1]
-            for p in range(b):
-                for q in range(b):
-                    s = 0.0
-                    for u in range(b):
-                        s += off[j - 1, u, p] * dinv[j - 1, u, q]
-                    lmat[p, q] = s
-            for p in range(b):
-                for q in range(b):
-                    s = 0.0
-                    for u in range(b):
-                        s += lmat[p, u] * off[j - 1, u, q]
-                    dg[j, p, q] -= s
-                for a in range(3):
-                    s = 0.0
-                    for u in range(b):
-                        s += lmat[p, u] * y[j - 1, u, a]
-                    y[j, p, a] -= s
-            _inv_spd_into(dg[j], dinv[j], work)
-        tmp = np.empty((b, 3))
-        for j in range(nf - 1, -1, -1):
-            for p in range(b):
-                for a in range(3):
-                    s = y[j, p, a]
-                    if j < nf - 1:
-                        for u in range(b):
-                            s -= off[j, p, u] * x[j + 2, u + 1, a]
-                    tmp[p, a] = s
-            for p in range(b):
-                for a in range(3):
-                    s = 0.0
-                    for u in range(b):
-                        s += dinv[j, p, u] * tmp[u, a]
-                    x[j + 1, p + 1, a] = s
-    coeffs = np.zeros((m, n, 4))
-    cost = 0.0
-    e = np.empty((n, 3))
-    en = np.empty((n, 3))
-    for i in range(m):
-        for k in range(r):
-            for a in range(3):
-                e[k, a] = x[i, k, a]
-                e[r + k, a] = x[i + 1, k, a]
-                en[k, a] = e[k, a] * tpow[i, k]
-                en[r + k, a] = e[r + k, a] * tpow[i, k]
-        # rows k < r of the inverse endpoint matrix are 1/k! on the diagonal (q_k = d_k / k!)
-        for p in range(r):
-            for a in range(3):
-                coeffs[i, p, a] = en[p, a] * ainv[p, p] / tpow[i, p]
-        for p in range(r, n):
-            for a in range(3):
-                s = 0.0
-                for q in range(n):
-                    s += ainv[p, q] * en[q, a]
-                coeffs[i, p, a] = s / tpow[i, p]
-        for a in range(3):
-            s = 0.0
-            for p in range(n):
-                ep = e[p, a]
-                s += hs[i, p, p] * ep * ep
-                for q in range(p + 1, n):
-                    s += 2.0 * hs[i, p, q] * ep * e[q, a]
-            cost += s
-    return coeffs, cost
+    return _ENTRIES[r](durations, waypoints, start_d, end_d, hd, ainv)

@@ -40,7 +40,7 @@ def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
         )
     t0 = time.perf_counter()
     r = problem.order
-    coeffs, cost = closed_form(
+    breaks, coeffs, cost = closed_form(
         problem.durations,
         problem.waypoints,
         problem.start_derivatives,
@@ -49,8 +49,5 @@ def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
         _ainv(r),
         r,
     )
-    breaks = np.empty(len(problem.durations) + 1)
-    breaks[0] = 0.0
-    np.cumsum(problem.durations, out=breaks[1:])
     traj = PiecewisePolynomial.trusted(breaks, coeffs)
     return QPSolution(traj, float(cost), "closed_form", time.perf_counter() - t0)

@@ -11,23 +11,41 @@ minimum snap (degree 7), r = 2 and 3 minimum acceleration and jerk.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from math import isfinite
 
 import numpy as np
 from quadlab.trajopt.errors import TrajoptError
 
 
+def _shape_ok(got: tuple[int, ...], want: tuple[int | None, ...]) -> bool:
+    if len(got) != len(want):
+        return False
+    for w, g in zip(want, got, strict=True):
+        if w is not None and w != g:
+            return False
+    return True
+
+
 def _array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarray:
+    """A read-only float64 copy of value with the given shape (None: any) and finite values."""
     a = np.array(value, dtype=float)
-    ok = a.ndim == len(shape) and all(
-        s is None or s == d for s, d in zip(shape, a.shape, strict=False)
-    )
-    if not ok:
+    if not _shape_ok(a.shape, shape):
         want = str(tuple("N" if s is None else s for s in shape)).replace("'", "")
         raise TrajoptError(f"{name}: expected shape {want}, got {a.shape}")
-    if not np.isfinite(a).all():
+    # a finite sum is the fast test; an infinite one may be overflow, so look closer
+    if not isfinite(np.add.reduce(a, axis=None)) and not np.isfinite(a).all():
         raise TrajoptError(f"{name}: values must be finite")
     a.flags.writeable = False
     return a
+
+
+@lru_cache(maxsize=8)
+def _rest(r: int) -> np.ndarray:
+    """(r - 1, 3) read-only zeros: derivatives of a state at rest."""
+    z = np.zeros((r - 1, 3))
+    z.flags.writeable = False
+    return z
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,8 +143,7 @@ class MinDerivativeProblem:
         object.__setattr__(self, "order", int(r))
         for name in ("start_derivatives", "end_derivatives"):
             v = getattr(self, name)
-            v = np.zeros((r - 1, 3)) if v is None else v
-            object.__setattr__(self, name, _array(name, v, (r - 1, 3)))
+            object.__setattr__(self, name, _rest(r) if v is None else _array(name, v, (r - 1, 3)))
         f = self.free_waypoints
         if f is not None:
             f = np.asarray(f)
