@@ -45,6 +45,13 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
             action="store_true",
             help="min-snap: collision-safe, time-optimised, scaled to the Crazyflie's limits",
         )
+        p.add_argument(
+            "--trackable-by",
+            default="",
+            metavar="NAMES",
+            help="with --optimize-time: comma-separated controllers (report, rotorpy) whose "
+            "simulated flights must keep the margin; slows the trajectory where they do not",
+        )
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
 
 
@@ -62,6 +69,7 @@ def trajectory_from_args(
         speed=args.speed,
         margin=args.margin,
         optimize_time=args.optimize_time if optimize_time is None else optimize_time,
+        trackable_by=tuple(n for n in getattr(args, "trackable_by", "").split(",") if n),
         **plan_options(args),
     )
     return world, res

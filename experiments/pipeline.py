@@ -63,6 +63,7 @@ def make_trajectory(
     margin: float = 0.25,
     optimize_time: bool = False,
     limits: DynamicLimits | None = None,
+    trackable_by: tuple[str, ...] = (),
     **plan_options: object,
 ) -> TrajectoryResult:
     """Plan with ``method`` and build a trajectory of ``kind``.
@@ -76,12 +77,17 @@ def make_trajectory(
             the trajectory keeps margin + TRACKING_ALLOWANCE where the endpoints allow).
         optimize_time: min-snap only: collision-safe, time-optimised and scaled to ``limits``.
         limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS).
+        trackable_by: ``optimize_time`` only: controller names ("report", "rotorpy") whose
+            simulated flights must keep ``margin``; the trajectory is slowed where they do not
+            (``control.tracking.retime_until_tracked``).
         plan_options: passed to ``planners.plan`` (resolution, start, goal, ...).
     """
     if kind not in KINDS:
         raise TrajoptError(f"unknown trajectory kind {kind!r} (expected one of {KINDS})")
     if optimize_time and kind != "min-snap":
         raise TrajoptError("optimize_time applies to the min-snap kind only")
+    if trackable_by and not optimize_time:
+        raise TrajoptError("trackable_by applies with optimize_time only")
     if optimize_time:
         # the extra clearance is worth having where the map has room for it: a map too narrow
         # for it falls back to half of it, then to none
@@ -95,9 +101,21 @@ def make_trajectory(
             except NoPathError:
                 if allowance == 0.0:
                     raise
-        safe = safe_min_snap(world, p.path, traj_margin, limits or AGGRESSIVE_LIMITS)
+        lim = limits or AGGRESSIVE_LIMITS
+        safe = safe_min_snap(world, p.path, traj_margin, lim)
+        if not trackable_by:
+            return TrajectoryResult(
+                "min-snap-optimized", p, safe.trajectory, safe.generation_time, safe.margin_check
+            )
+        from quadlab.control.tracking import retime_until_tracked, tracking_controllers
+
+        t0 = time.perf_counter()
+        tracked = retime_until_tracked(
+            safe.trajectory, world, tracking_controllers(tuple(trackable_by)), margin, limits=lim
+        )
+        gen = safe.generation_time + time.perf_counter() - t0
         return TrajectoryResult(
-            "min-snap-optimized", p, safe.trajectory, safe.generation_time, safe.margin_check
+            "min-snap-trackable", p, tracked.trajectory, gen, tracked.margin_check
         )
     p = plan(
         world, method=method, margin=margin, shortcut=kind != "constant-velocity", **plan_options

@@ -39,3 +39,20 @@ def test_quadlab_controller_in_rotorpy_loop_matches_quadlab_simulator(leg):
     n = min(len(theirs), len(ours))
     # same controller, same vehicle: the two simulators agree to integrator accuracy
     np.testing.assert_allclose(theirs[:n], ours[:n], atol=1e-4)
+
+
+def test_rotorpy_default_controller_is_rotorpys_se3control(leg):
+    """quadlab's simulator with ``rotorpy_default_controller`` flies like RotorPy's own
+    SE3Control (default gains) in RotorPy's simulator: the trackability check of
+    ``control.tracking`` stands in for RotorPy's loop (no rotor saturates here)."""
+    from quadlab.control.rotorpy_adapter import fly_in_rotorpy
+    from quadlab.control.tracking import rotorpy_default_controller
+
+    w, tr = leg
+    theirs = fly_in_rotorpy(tr, w, sim_rate=200.0, safety_margin=0.0)["state"]["x"]
+    ours = simulate(
+        tr, w, controller=rotorpy_default_controller(), physics_rate=200.0, control_rate=200.0
+    ).positions
+    n = min(len(theirs), len(ours))
+    assert n > 0.9 * len(ours)
+    np.testing.assert_allclose(theirs[:n], ours[:n], atol=1e-6)

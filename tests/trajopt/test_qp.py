@@ -40,7 +40,6 @@ def test_backends_agree(order):
         )
 
 
-
 @pytest.mark.parametrize("order", [2, 3, 4, 6])
 def test_closed_form_with_moving_ends_and_uneven_times_matches_clarabel(order):
     """Moving end states, 0.3-3x times, waypoints far from the origin (the solve works on
@@ -58,6 +57,7 @@ def test_closed_form_with_moving_ends_and_uneven_times_matches_clarabel(order):
     np.testing.assert_allclose(cf.trajectory(tt), ref.trajectory(tt), rtol=0, atol=1e-5)
     np.testing.assert_allclose(cf.trajectory(0.0, 1), sd[0], atol=1e-9)
     np.testing.assert_allclose(cf.trajectory(cf.trajectory.duration, 1), ed[0], atol=1e-9)
+
 
 @pytest.mark.parametrize("order", [2, 3, 4])
 def test_continuity_up_to_2r_minus_2_and_interpolation(order):

@@ -1,0 +1,145 @@
+"""Trackable trajectories: slow a trajectory down where a controller's simulated flight comes
+closer to an obstacle than the margin, until every given controller keeps it.
+
+A geometric controller without angular-rate feedforward (RotorPy's SE3Control) lags the
+reference by roughly its attitude and motor time constants (~0.24 s for the Crazyflie with
+RotorPy's gains), so it overshoots tight turns by about lag x change of velocity. Slowing the
+reference only near those turns keeps the rest of the flight at its limits. Each round flies
+the trajectory with every controller (quadlab's simulator, contact radius 0 so the whole
+flight is seen), caps the speed factor over ``lookback`` s of reference time before each
+point that came closer than the margin, and retimes the same geometry
+(``trajopt.retime``). Caps only decrease, so the rounds end; the result is re-checked against
+the margin by the sampling rule and against the limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from quadlab.control.controller import SE3Controller
+from quadlab.control.errors import ControlError
+from quadlab.control.gains import rotorpy_gains
+from quadlab.control.simulator import simulate
+from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
+from quadlab.maps import MarginCheck, World
+from quadlab.trajopt import PiecewisePolynomial
+from quadlab.trajopt.limits import DynamicLimits, check_limits, scale_to_limits
+from quadlab.trajopt.retime import retime, retime_map
+from quadlab.trajopt.verify import verify_trajectory
+
+
+def rotorpy_default_controller(vehicle: VehicleParams = CRAZYFLIE) -> SE3Controller:
+    """RotorPy's SE3Control law with its default gains (no angular-rate feedforward) as a
+    quadlab controller: in quadlab's simulator it flies like RotorPy's controller in RotorPy's
+    simulator (same positions to 1e-6 m while no rotor saturates; tested)."""
+    return SE3Controller(vehicle, rotorpy_gains(), angular_feedforward=False)
+
+
+def tracking_controllers(names: tuple[str, ...]) -> dict[str, SE3Controller]:
+    """Controllers by name: "report" (quadlab's, the report's gains) and "rotorpy" (above)."""
+    known = {"report": SE3Controller, "rotorpy": rotorpy_default_controller}
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise ControlError(f"unknown controller {bad[0]!r} (expected one of {sorted(known)})")
+    return {n: known[n]() for n in names}
+
+
+@dataclass(frozen=True, eq=False)
+class TrackedTrajectory:
+    """A trajectory every named controller flies keeping the margin.
+
+    Attributes:
+        trajectory: the retimed PiecewisePolynomial (the input one if no round was needed).
+        margin_check: its margin check (sampling rule).
+        flights: controller name -> FlightLog.summary() of its final simulated flight.
+        rounds: fly-and-retime rounds; slowdown: duration / input duration.
+    """
+
+    trajectory: PiecewisePolynomial
+    margin_check: MarginCheck
+    flights: dict[str, dict]
+    rounds: int
+    slowdown: float
+
+
+def retime_until_tracked(
+    trajectory: PiecewisePolynomial,
+    world: World,
+    controllers: dict[str, SE3Controller],
+    margin: float = 0.25,
+    *,
+    limits: DynamicLimits | None = None,
+    lookback: float = 0.5,
+    shrink: float = 0.93,
+    knot_spacing: float = 0.15,
+    max_rounds: int = 60,
+) -> TrackedTrajectory:
+    """Slow ``trajectory`` where the ``controllers`` fly closer than ``margin`` (m).
+
+    Args:
+        trajectory: a trajectory that itself keeps ``margin`` (e.g. ``safe_min_snap``'s).
+        world: the World.
+        controllers: name -> SE3Controller (see ``tracking_controllers``).
+        margin: clearance every simulated flight must keep, m.
+        limits: re-checked on the result (scaled slower if a transition breaks one).
+        lookback: s of reference time before a close point whose speed is capped.
+        shrink: cap factor per round (< 1).
+        knot_spacing: s between the pinned positions of the retimed geometry.
+        max_rounds: rounds before giving up.
+
+    Raises:
+        ControlError: no retiming within ``max_rounds`` lets every controller keep the margin,
+            or the retimed trajectory no longer keeps it by the sampling rule.
+    """
+    if not controllers:
+        raise ControlError("controllers: expected at least one")
+    if not 0.0 < shrink < 1.0 or not lookback > 0.0:
+        raise ControlError(f"shrink must be in (0, 1) and lookback > 0 s, got {shrink}, {lookback}")
+    T = trajectory.duration
+    grid = np.linspace(0.0, T, max(2, int(np.ceil(T / 0.01))) + 1)
+    speed = np.ones_like(grid)
+    traj = trajectory
+    for rounds in range(max_rounds + 1):
+        logs = {
+            n: simulate(traj, world, controller=c, robot_radius=0.0) for n, c in controllers.items()
+        }
+        t_new = retime_map(grid, speed)
+        cap = np.zeros(grid.shape, dtype=bool)
+        for log in logs.values():
+            if log.status != "completed":
+                cap[:] = True  # diverged or timed out: slow everything
+                break
+            clr = np.asarray(world.clearance(log.positions))
+            for t_close in log.t[clr < margin]:
+                tau = np.interp(t_close, t_new, grid)
+                cap |= (grid >= tau - lookback) & (grid <= tau + 0.05)
+        if not cap.any():
+            break
+        if rounds == max_rounds:
+            worst = {n: round(float(g.min_clearance), 3) for n, g in logs.items()}
+            raise ControlError(
+                f"no retiming in {max_rounds} rounds lets every controller keep {margin:g} m "
+                f"(flown clearance {worst}, {traj.duration:.2f} s)"
+            )
+        speed[cap] *= shrink
+        traj = retime(trajectory, grid, speed, knot_spacing)
+    if limits is not None and not check_limits(traj, limits).ok:
+        traj, _ = scale_to_limits(traj, limits)
+        logs = {
+            n: simulate(traj, world, controller=c, robot_radius=0.0) for n, c in controllers.items()
+        }
+    check = verify_trajectory(world, traj, margin)
+    if not check.ok:
+        raise ControlError(
+            f"the retimed trajectory comes within {check.min_clearance:.3f} m of an obstacle "
+            f"(margin {margin:g} m): plan with a larger margin"
+        )
+    flights = {n: g.summary() for n, g in logs.items()}
+    for n, f in flights.items():
+        if not f["success"] or f["min_clearance"] < margin:
+            raise ControlError(
+                f"controller {n!r} does not keep {margin:g} m on the retimed trajectory "
+                f"(flown clearance {f['min_clearance']:.3f} m, {f['status']})"
+            )
+    return TrackedTrajectory(traj, check, flights, rounds, traj.duration / T)
