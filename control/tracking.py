@@ -100,10 +100,15 @@ def retime_until_tracked(
     grid = np.linspace(0.0, T, max(2, int(np.ceil(T / 0.01))) + 1)
     speed = np.ones_like(grid)
     traj = trajectory
-    for rounds in range(max_rounds + 1):
-        logs = {
+
+    def fly_all(traj: PiecewisePolynomial) -> dict:
+        # contact radius 0: the whole flight is seen, not just its first contact
+        return {
             n: simulate(traj, world, controller=c, robot_radius=0.0) for n, c in controllers.items()
         }
+
+    for rounds in range(max_rounds + 1):
+        logs = fly_all(traj)
         t_new = retime_map(grid, speed)
         cap = np.zeros(grid.shape, dtype=bool)
         for log in logs.values():
@@ -126,9 +131,7 @@ def retime_until_tracked(
         traj = retime(trajectory, grid, speed, knot_spacing)
     if limits is not None and not check_limits(traj, limits).ok:
         traj, _ = scale_to_limits(traj, limits)
-        logs = {
-            n: simulate(traj, world, controller=c, robot_radius=0.0) for n, c in controllers.items()
-        }
+        logs = fly_all(traj)
     check = verify_trajectory(world, traj, margin)
     if not check.ok:
         raise ControlError(

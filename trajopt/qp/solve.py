@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from quadlab.trajopt.errors import TrajoptError
-from quadlab.trajopt.qp.closed_form import solve_closed_form
 from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solution import QPSolution
 
@@ -20,6 +19,8 @@ def solve(problem: MinDerivativeProblem, backend: str | None = None) -> QPSoluti
     )
     name = backend or ("osqp" if has_ineq else "closed_form")
     if name == "closed_form":
+        from quadlab.trajopt.qp.closed_form import solve_closed_form
+
         return solve_closed_form(problem)
     if name == "osqp":
         from quadlab.trajopt.qp.osqp_backend import solve_osqp
