@@ -8,7 +8,7 @@ Vehicle vector p (35,): see VehicleParams.vector: mass 0, g 1, inertia 2:5, k_th
 k_moment 6, motor time constant 7, rotor speed min 8 / max 9, body drag 10:13, rotor drag
 k_d 13, k_z 14, rotor positions 15:27 (4 x 3), rotor directions 27:31, thrust scale 31:35.
 Controller vector c: kp 0:3, kd 3:6, kR 6:9, kw 9:12, angular-rate feedforward flag 12,
-then the controller's (nominal) vehicle vector 13:48.
+allocation 13 (0 priority, 1 direct), then the controller's (nominal) vehicle vector 14:49.
 Reference row r (17,): position 0:3, velocity 3:6, acceleration 6:9, jerk 9:12, snap 12:15,
 yaw 15, yaw rate 16.
 """
@@ -159,9 +159,28 @@ def allocate(u1, moment, p):
 
 
 @njit(cache=True)
+def allocate_direct(u1, moment, p):
+    """Rotor-speed commands (4,) by the plain inverse of the mixer, as RotorPy's SE3Control
+    does: rotor thrusts f = A^-1 [u1, moment], speeds sign(f) sqrt(|f| / k_thrust), no
+    priority (the plant clips them to its speed range)."""
+    kt, km = p[5], p[6]
+    a = np.empty((4, 4))
+    for i in range(4):
+        a[0, i] = 1.0
+        a[1, i] = p[16 + 3 * i]
+        a[2, i] = -p[15 + 3 * i]
+        a[3, i] = km / kt * p[27 + i]
+    f = np.linalg.solve(a, np.array([u1, moment[0], moment[1], moment[2]]))
+    cmd = np.empty(4)
+    for i in range(4):
+        cmd[i] = np.sign(f[i]) * np.sqrt(abs(f[i]) / kt)
+    return cmd
+
+
+@njit(cache=True)
 def se3_control(s, ref, c):
     """The report's geometric controller (eqs. 1-17) -> (rotor-speed commands, u1, moment)."""
-    p = c[13:]
+    p = c[14:]
     mass, g = p[0], p[1]
     r = quat_to_rot(s[6:10])
     fdes = np.empty(3)
@@ -199,7 +218,8 @@ def se3_control(s, ref, c):
     gyro = np.cross(w, iw)
     for a in range(3):
         m[a] = inertia[a] * (-c[6 + a] * er[a] - c[9 + a] * (w[a] - wdes[a])) + gyro[a]
-    return allocate(u1, m, p), u1, m
+    cmd = allocate(u1, m, p) if c[13] == 0.0 else allocate_direct(u1, m, p)
+    return cmd, u1, m
 
 
 @njit(cache=True)

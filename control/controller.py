@@ -45,6 +45,10 @@ def flat_row(f: FlatOutputs) -> np.ndarray:
     return row
 
 
+ALLOCATIONS = ("priority", "direct")
+"""How the controller turns thrust and moment into rotor speeds (see SE3Controller)."""
+
+
 class SE3Controller:
     """Geometric controller for a vehicle.
 
@@ -52,6 +56,9 @@ class SE3Controller:
         vehicle: nominal parameters the controller believes (the plant may differ).
         gains: Gains; default the report's design (``report_gains()``).
         angular_feedforward: use w_des from the reference jerk (the report's e_w).
+        allocation: "priority" (collective thrust kept first, then roll/pitch, then yaw;
+            rotor thrusts never negative) or "direct" (the plain inverse of the mixer, as
+            RotorPy's SE3Control does; the plant clips the speeds).
     """
 
     def __init__(
@@ -59,12 +66,20 @@ class SE3Controller:
         vehicle: VehicleParams = CRAZYFLIE,
         gains: Gains | None = None,
         angular_feedforward: bool = True,
+        allocation: str = "priority",
     ) -> None:
+        if allocation not in ALLOCATIONS:
+            raise ControlError(f"allocation must be one of {ALLOCATIONS}, got {allocation!r}")
         self.vehicle = vehicle
         self.gains = gains or report_gains()
         self.angular_feedforward = angular_feedforward
+        self.allocation = allocation
         self._c = np.concatenate(
-            [self.gains.vector(), [1.0 if angular_feedforward else 0.0], vehicle.vector()]
+            [
+                self.gains.vector(),
+                [1.0 if angular_feedforward else 0.0, float(ALLOCATIONS.index(allocation))],
+                vehicle.vector(),
+            ]
         )
 
     @property

@@ -1,5 +1,6 @@
 """Trackable trajectories: slow a trajectory down where a controller's simulated flight comes
-closer to an obstacle than the margin, until every given controller keeps it.
+closer to an obstacle than the margin or leaves the world's bounds, until every given
+controller keeps the margin inside the bounds.
 
 A geometric controller without angular-rate feedforward (RotorPy's SE3Control) lags the
 reference by roughly its attitude and motor time constants (~0.24 s for the Crazyflie with
@@ -7,7 +8,8 @@ RotorPy's gains), so it overshoots tight turns by about lag x change of velocity
 reference only near those turns keeps the rest of the flight at its limits. Each round flies
 the trajectory with every controller (quadlab's simulator, contact radius 0 so the whole
 flight is seen), caps the speed factor over ``lookback`` s of reference time before each
-point that came closer than the margin, and retimes the same geometry
+point that came closer than the margin or lay outside the bounds (and over everything
+before a loss of control), and retimes the same geometry
 (``trajopt.retime``). Caps only decrease, so the rounds end; the result is re-checked against
 the margin by the sampling rule and against the limits.
 """
@@ -30,10 +32,11 @@ from quadlab.trajopt.verify import verify_trajectory
 
 
 def rotorpy_default_controller(vehicle: VehicleParams = CRAZYFLIE) -> SE3Controller:
-    """RotorPy's SE3Control law with its default gains (no angular-rate feedforward) as a
-    quadlab controller: in quadlab's simulator it flies like RotorPy's controller in RotorPy's
-    simulator (same positions to 1e-6 m while no rotor saturates; tested)."""
-    return SE3Controller(vehicle, rotorpy_gains(), angular_feedforward=False)
+    """RotorPy's SE3Control law with its default gains (no angular-rate feedforward, the
+    mixer's plain inverse) as a quadlab controller: in quadlab's simulator it flies like
+    RotorPy's controller in RotorPy's simulator (same positions to 1e-6 m, rotor saturation
+    included; tested)."""
+    return SE3Controller(vehicle, rotorpy_gains(), angular_feedforward=False, allocation="direct")
 
 
 def tracking_controllers(names: tuple[str, ...]) -> dict[str, SE3Controller]:
@@ -74,6 +77,7 @@ def retime_until_tracked(
     shrink: float = 0.93,
     knot_spacing: float = 0.15,
     max_rounds: int = 60,
+    max_duration: float | None = None,
 ) -> TrackedTrajectory:
     """Slow ``trajectory`` where the ``controllers`` fly closer than ``margin`` (m).
 
@@ -87,10 +91,12 @@ def retime_until_tracked(
         shrink: cap factor per round (< 1).
         knot_spacing: s between the pinned positions of the retimed geometry.
         max_rounds: rounds before giving up.
+        max_duration: s; give up once the retimed trajectory is longer (None: no bound).
 
     Raises:
-        ControlError: no retiming within ``max_rounds`` lets every controller keep the margin,
-            or the retimed trajectory no longer keeps it by the sampling rule.
+        ControlError: no retiming within ``max_rounds`` (or ``max_duration``) lets every
+            controller keep the margin inside the bounds, or the retimed trajectory no longer
+            keeps it by the sampling rule.
     """
     if not controllers:
         raise ControlError("controllers: expected at least one")
@@ -112,26 +118,28 @@ def retime_until_tracked(
         t_new = retime_map(grid, speed)
         cap = np.zeros(grid.shape, dtype=bool)
         for log in logs.values():
-            if log.status != "completed":
-                cap[:] = True  # diverged or timed out: slow everything
-                break
             clr = np.asarray(world.clearance(log.positions))
-            for t_close in log.t[clr < margin]:
+            bad = (clr < margin) | ~np.asarray(world.contains(log.positions))
+            for t_close in log.t[bad]:
                 tau = np.interp(t_close, t_new, grid)
                 cap |= (grid >= tau - lookback) & (grid <= tau + 0.05)
+            if log.status != "completed":  # lost control: slow everything up to then
+                cap |= grid <= np.interp(log.t[-1], t_new, grid) + 0.05
         if not cap.any():
             break
-        if rounds == max_rounds:
+        if rounds == max_rounds or (max_duration is not None and traj.duration > max_duration):
             worst = {n: round(float(g.min_clearance), 3) for n, g in logs.items()}
             raise ControlError(
-                f"no retiming in {max_rounds} rounds lets every controller keep {margin:g} m "
-                f"(flown clearance {worst}, {traj.duration:.2f} s)"
+                f"no retiming in {rounds} rounds lets every controller keep {margin:g} m inside "
+                f"the bounds (flown clearance {worst}, {traj.duration:.2f} s)"
             )
         speed[cap] *= shrink
         traj = retime(trajectory, grid, speed, knot_spacing)
-    if limits is not None and not check_limits(traj, limits).ok:
-        traj, _ = scale_to_limits(traj, limits)
-        logs = fly_all(traj)
+        if limits is not None and not check_limits(traj, limits).ok:
+            # a transition between speeds broke a limit: slow it all to the limits (the
+            # next round flies what is returned)
+            traj, factor = scale_to_limits(traj, limits)
+            speed /= factor
     check = verify_trajectory(world, traj, margin)
     if not check.ok:
         raise ControlError(
@@ -140,9 +148,11 @@ def retime_until_tracked(
         )
     flights = {n: g.summary() for n, g in logs.items()}
     for n, f in flights.items():
-        if not f["success"] or f["min_clearance"] < margin:
+        f["left_bounds"] = not bool(np.all(world.contains(logs[n].positions)))
+        if not f["success"] or f["min_clearance"] < margin or f["left_bounds"]:
             raise ControlError(
-                f"controller {n!r} does not keep {margin:g} m on the retimed trajectory "
-                f"(flown clearance {f['min_clearance']:.3f} m, {f['status']})"
+                f"controller {n!r} does not keep {margin:g} m inside the bounds on the retimed "
+                f"trajectory (flown clearance {f['min_clearance']:.3f} m, {f['status']}"
+                f"{', left the bounds' if f['left_bounds'] else ''})"
             )
     return TrackedTrajectory(traj, check, flights, rounds, traj.duration / T)

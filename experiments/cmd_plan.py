@@ -18,13 +18,21 @@ def add_planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=float, default=1.0, help="OMPL planning time, s")
     p.add_argument("--seed", type=int, default=None, help="OMPL random seed")
     p.add_argument("--altitude-weight", type=float, default=0.0, help="low-altitude cost, 1/m")
+    p.add_argument(
+        "--clearance-weight",
+        type=float,
+        default=None,
+        help="wide-berth cost, 1/m: keep --preferred-clearance where the map has room "
+        "(default 0; --trackable-by tries its own settings unless this is given)",
+    )
+    p.add_argument("--preferred-clearance", type=float, default=0.6, help="wide-berth clearance, m")
     p.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None)
     p.add_argument("--goal", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None)
 
 
 def plan_options(args: argparse.Namespace) -> dict:
     """The planner options of ``add_planner_options`` as keyword arguments of ``plan``."""
-    return {
+    opts = {
         "resolution": args.resolution,
         "time_limit": args.time_limit,
         "seed": args.seed,
@@ -32,6 +40,10 @@ def plan_options(args: argparse.Namespace) -> dict:
         "start": args.start,
         "goal": args.goal,
     }
+    if args.clearance_weight is not None:
+        opts["clearance_weight"] = args.clearance_weight
+        opts["preferred_clearance"] = args.preferred_clearance
+    return opts
 
 
 def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:
@@ -50,7 +62,9 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
             default="",
             metavar="NAMES",
             help="with --optimize-time: comma-separated controllers (report, rotorpy) whose "
-            "simulated flights must keep the margin; slows the trajectory where they do not",
+            "simulated flights must keep the margin; tries min snap and min jerk with and "
+            "without a wide berth, slows each where they do not, keeps the one the first "
+            "controller flies fastest",
         )
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
 

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
 from quadlab.trajopt import PiecewisePolynomial, TrajoptError, constant_velocity, min_snap
 from quadlab.trajopt.limits import DynamicLimits, check_limits
-from quadlab.trajopt.safe import safe_min_snap
+from quadlab.trajopt.safe import ORDERS, SafeTrajectory, safe_min_snap
 from quadlab.trajopt.verify import verify_trajectory
 
 KINDS = ("constant-velocity", "min-snap")
@@ -28,6 +28,32 @@ AGGRESSIVE_LIMITS = DynamicLimits(
 
 
 @dataclass(frozen=True)
+class TrackableCandidate:
+    """One way to build a trackable trajectory: the objective's derivative order (4 snap,
+    3 jerk), the planner's wide-berth cost (``clearance_weight`` 1/m, 0 for the shortest
+    path; ``preferred_clearance`` m) and the straight final ``approach`` (m, 0 for none;
+    ``trajopt.safe.with_approach``)."""
+
+    order: int
+    clearance_weight: float = 0.0
+    preferred_clearance: float = 0.6
+    approach: float = 0.0
+
+
+TRACKABLE_CANDIDATES = tuple(
+    TrackableCandidate(order, weight, preferred, approach)
+    for order, weight, preferred in ((4, 0.0, 0.6), (3, 3.0, 0.5), (3, 6.0, 0.5), (3, 10.0, 0.6))
+    for approach in (0.0, 0.25)
+)
+"""Tried by ``make_trajectory(..., trackable_by=...)``; of the trajectories every named
+controller flies keeping the margin, the one the first named controller flies soonest to
+the goal (flight time) wins. A controller without angular-rate feedforward
+errs by about its lag x jerk / position gain (~0.037 s^3 x jerk for RotorPy's SE3Control on
+the Crazyflie), so minimum jerk, and paths that keep clear where the map has room, let it
+fly faster; which combination is fastest depends on the map."""
+
+
+@dataclass(frozen=True)
 class TrajectoryResult:
     """A planned path, the trajectory generated along it and its margin check."""
 
@@ -36,6 +62,7 @@ class TrajectoryResult:
     trajectory: PiecewisePolynomial
     generation_time: float
     check: MarginCheck
+    options: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready summary (duration, segments, generation time, peak speed, clearance)."""
@@ -51,6 +78,7 @@ class TrajectoryResult:
             "min_clearance": self.check.min_clearance,
             "margin": self.check.margin,
             "keeps_margin": self.check.ok,
+            **self.options,
         }
 
 
@@ -78,8 +106,10 @@ def make_trajectory(
         optimize_time: min-snap only: collision-safe, time-optimised and scaled to ``limits``.
         limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS).
         trackable_by: ``optimize_time`` only: controller names ("report", "rotorpy") whose
-            simulated flights must keep ``margin``; the trajectory is slowed where they do not
-            (``control.tracking.retime_until_tracked``).
+            simulated flights must keep ``margin``; each of the TRACKABLE_CANDIDATES is
+            slowed where they do not (``control.tracking.retime_until_tracked``), and the
+            one the first named controller flies to the goal soonest is returned (kind
+            "min-snap-trackable" or "min-jerk-trackable"; its summary names the settings).
         plan_options: passed to ``planners.plan`` (resolution, start, goal, ...).
     """
     if kind not in KINDS:
@@ -89,34 +119,13 @@ def make_trajectory(
     if trackable_by and not optimize_time:
         raise TrajoptError("trackable_by applies with optimize_time only")
     if optimize_time:
-        # the extra clearance is worth having where the map has room for it: a map too narrow
-        # for it falls back to half of it, then to none
-        for allowance in (TRACKING_ALLOWANCE, TRACKING_ALLOWANCE / 2, 0.0):
-            traj_margin, plan_margin = optimized_margins(
-                world, margin, plan_options.get("start"), plan_options.get("goal"), allowance
-            )
-            try:
-                p = plan(world, method=method, margin=plan_margin, shortcut=True, **plan_options)
-                break
-            except NoPathError:
-                if allowance == 0.0:
-                    raise
         lim = limits or AGGRESSIVE_LIMITS
-        safe = safe_min_snap(world, p.path, traj_margin, lim)
         if not trackable_by:
+            p, safe = _optimized(world, method, margin, lim, plan_options)
             return TrajectoryResult(
                 "min-snap-optimized", p, safe.trajectory, safe.generation_time, safe.margin_check
             )
-        from quadlab.control.tracking import retime_until_tracked, tracking_controllers
-
-        t0 = time.perf_counter()
-        tracked = retime_until_tracked(
-            safe.trajectory, world, tracking_controllers(tuple(trackable_by)), margin, limits=lim
-        )
-        gen = safe.generation_time + time.perf_counter() - t0
-        return TrajectoryResult(
-            "min-snap-trackable", p, tracked.trajectory, gen, tracked.margin_check
-        )
+        return _trackable(world, method, margin, lim, tuple(trackable_by), plan_options)
     p = plan(
         world, method=method, margin=margin, shortcut=kind != "constant-velocity", **plan_options
     )
@@ -159,3 +168,92 @@ def flight_problem(summary: dict, margin: float) -> str | None:
     if summary["min_clearance"] < margin:
         return f"flown clearance {summary['min_clearance']:.3f} m < margin {margin:g} m"
     return None
+
+
+def _optimized(
+    world: World,
+    method: str,
+    margin: float,
+    limits: DynamicLimits,
+    plan_options: dict,
+    order: int = 4,
+    approach: float = 0.0,
+) -> tuple[PlanResult, SafeTrajectory]:
+    """Plan with the optimised margins and build the collision-safe, limit-scaled trajectory."""
+    # the extra clearance is worth having where the map has room for it: a map too narrow
+    # for it falls back to half of it, then to none
+    for allowance in (TRACKING_ALLOWANCE, TRACKING_ALLOWANCE / 2, 0.0):
+        traj_margin, plan_margin = optimized_margins(
+            world, margin, plan_options.get("start"), plan_options.get("goal"), allowance
+        )
+        try:
+            p = plan(world, method=method, margin=plan_margin, shortcut=True, **plan_options)
+            break
+        except NoPathError:
+            if allowance == 0.0:
+                raise
+    return p, safe_min_snap(world, p.path, traj_margin, limits, order=order, approach=approach)
+
+
+def _trackable(
+    world: World,
+    method: str,
+    margin: float,
+    limits: DynamicLimits,
+    names: tuple[str, ...],
+    plan_options: dict,
+) -> TrajectoryResult:
+    """Of the TRACKABLE_CANDIDATES' trajectories that every named controller flies keeping
+    ``margin``, the one the first named controller flies to the goal soonest (a wide-berth
+    setting given in ``plan_options`` is kept)."""
+    from quadlab.control.errors import ControlError
+    from quadlab.control.tracking import retime_until_tracked, tracking_controllers
+
+    controllers = tracking_controllers(names)
+    t0 = time.perf_counter()
+    best, failures = None, []
+    for cand in TRACKABLE_CANDIDATES:
+        opts = dict(plan_options)
+        if "clearance_weight" not in opts:
+            opts["clearance_weight"] = cand.clearance_weight
+            opts["preferred_clearance"] = cand.preferred_clearance
+        try:
+            p, safe = _optimized(world, method, margin, limits, opts, cand.order, cand.approach)
+            # a candidate slowed to twice the best one's duration cannot win: stop it there
+            cap = None if best is None else 2.0 * best[2].trajectory.duration
+            tracked = retime_until_tracked(
+                safe.trajectory,
+                world,
+                controllers,
+                margin,
+                limits=limits,
+                max_rounds=30,
+                max_duration=cap,
+            )
+        except (NoPathError, TrajoptError, ControlError) as exc:  # none from this candidate
+            failures.append(f"{cand}: {exc}")
+            continue
+        settle = tracked.flights[names[0]]["flight_time"]
+        if best is None or settle < best[4]:
+            best = (cand, p, tracked, opts, settle)
+    if best is None:
+        raise ControlError(
+            f"no trackable trajectory for {', '.join(names)} keeping {margin:g} m; "
+            + " | ".join(failures)
+        )
+    cand, p, tracked, opts, _ = best
+    options = {
+        "objective": f"min-{ORDERS[cand.order]}",
+        "clearance_weight": opts["clearance_weight"],
+        "preferred_clearance": opts["preferred_clearance"],
+        "approach": cand.approach,
+        "retime_rounds": tracked.rounds,
+        "slowdown": tracked.slowdown,
+        "tracking_flights": {
+            n: {k: f[k] for k in ("status", "flight_time", "min_clearance")}
+            for n, f in tracked.flights.items()
+        },
+    }
+    kind = f"min-{ORDERS[cand.order]}-trackable"
+    gen = time.perf_counter() - t0
+    return TrajectoryResult(kind, p, tracked.trajectory, gen, tracked.margin_check, options)

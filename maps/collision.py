@@ -124,6 +124,7 @@ class MarginCheck:
         method: ``"capsules"`` or ``"samples"``.
         spacing: for ``"samples"``, the bound d on the curve length between samples, m.
         first_violation: index of the first failing segment or sample, or None.
+        outside_bounds: for ``"samples"``, how many samples lie outside the world's bounds.
     """
 
     ok: bool
@@ -132,6 +133,7 @@ class MarginCheck:
     method: str
     spacing: float = 0.0
     first_violation: int | None = None
+    outside_bounds: int = 0
 
 
 def _check_margin(margin: float) -> float:
@@ -194,7 +196,8 @@ def check_samples(
     spacing: float | None = None,
     checker: CollisionChecker | None = None,
 ) -> MarginCheck:
-    """Check a sampled curve: every sample needs clearance >= margin + spacing / 2.
+    """Check a sampled curve: every sample needs clearance >= margin + spacing / 2 and must
+    lie within the world's bounds (so the curve stays within spacing / 2 of them).
 
     Args:
         world: the World.
@@ -217,6 +220,9 @@ def check_samples(
     need = margin + d / 2
     hits = checker.points_collide(p, need)
     clr = np.asarray(points_clearance(p, world.obstacles))
-    bad = hits | (clr < need)
+    outside = ~np.asarray(world.contains(p))
+    bad = hits | (clr < need) | outside
     first = int(np.argmax(bad)) if bad.any() else None
-    return MarginCheck(bool(not bad.any()), margin, float(clr.min()), "samples", d, first)
+    return MarginCheck(
+        bool(not bad.any()), margin, float(clr.min()), "samples", d, first, int(outside.sum())
+    )

@@ -31,6 +31,8 @@ def plan(
     *,
     simplify: bool = True,
     altitude_weight: float = 0.0,
+    clearance_weight: float = 0.0,
+    preferred_clearance: float = 0.6,
     step: float = 0.02,
 ) -> PlanResult:
     """Plan a path that keeps ``margin`` (m) from every obstacle.
@@ -49,6 +51,9 @@ def plan(
         shortcut: prune the path to line-of-sight waypoints.
         simplify: OMPL path simplification.
         altitude_weight: the grid methods' low-altitude cost weight, 1/m.
+        clearance_weight: the grid methods' wide-berth cost weight, 1/m: paths keep
+            ``preferred_clearance`` (m) where the map has room, and the shortcut keeps that
+            berth (``planners.wide_berth``).
         step: OMPL motion-check step, m.
 
     Returns:
@@ -67,8 +72,15 @@ def plan(
             resolution=resolution,
             margin=margin,
             altitude_weight=altitude_weight,
+            clearance_weight=clearance_weight,
+            preferred_clearance=preferred_clearance,
         )
     elif method in OMPL_PLANNERS:
+        if altitude_weight or clearance_weight:
+            raise PlanningError(
+                f"altitude_weight and clearance_weight apply to the grid methods "
+                f"{GRID_METHODS}, not to {method!r}"
+            )
         res = sampling_plan(
             world,
             start,
@@ -85,7 +97,8 @@ def plan(
             f"unknown planning method {method!r} (expected one of {', '.join(METHODS)})"
         )
     if shortcut:
-        path = shortcut_path(world, res.path, margin)
+        berth = preferred_clearance if clearance_weight > 0 else None
+        path = shortcut_path(world, res.path, margin, berth)
         verdict = verified_path(world, path, margin, "the shortcut path")
         res = replace(
             res,

@@ -16,6 +16,7 @@ from quadlab.planners.altitude import height_above_support
 from quadlab.planners.endpoints import check_endpoint, snap_to_grid
 from quadlab.planners.errors import NoPathError, PlanningError
 from quadlab.planners.result import PlanResult, polyline_length, verified_path
+from quadlab.planners.wide_berth import clearance_deficit
 
 _NO_COST = np.zeros((1, 1, 1))
 GRID_METHODS = ("astar", "dijkstra")
@@ -30,6 +31,8 @@ def grid_search(
     resolution: float | np.ndarray = 0.11,
     margin: float = 0.25,
     altitude_weight: float = 0.0,
+    clearance_weight: float = 0.0,
+    preferred_clearance: float = 0.6,
     grid: OccupancyGrid | None = None,
 ) -> PlanResult:
     """Shortest grid path from start to goal keeping ``margin`` from every obstacle.
@@ -41,6 +44,9 @@ def grid_search(
         resolution: voxel size, m (scalar or (3,)).
         margin: obstacle clearance, m.
         altitude_weight: weight (1/m) of the low-altitude cost; 0 plans shortest paths.
+        clearance_weight: weight (1/m) of the wide-berth cost (``wide_berth``): per metre
+            flown, ``clearance_weight`` x how far the clearance falls short of
+            ``preferred_clearance`` (m); 0 plans shortest paths.
         grid: a prebuilt OccupancyGrid of ``world`` at this resolution and margin.
 
     Returns:
@@ -53,8 +59,13 @@ def grid_search(
     t0 = time.perf_counter()
     if method not in GRID_METHODS:
         raise PlanningError(f"unknown grid method {method!r} (expected one of {GRID_METHODS})")
-    if not (np.isfinite(altitude_weight) and altitude_weight >= 0):
-        raise PlanningError(f"altitude_weight must be a finite number >= 0, got {altitude_weight}")
+    for name, value in (
+        ("altitude_weight", altitude_weight),
+        ("clearance_weight", clearance_weight),
+        ("preferred_clearance", preferred_clearance),
+    ):
+        if not (np.isfinite(value) and value >= 0):
+            raise PlanningError(f"{name} must be a finite number >= 0, got {value}")
     _check_margin(margin)
     s = check_endpoint(world, world.start if start is None else start, margin, "start")
     g = check_endpoint(world, world.goal if goal is None else goal, margin, "goal")
@@ -65,7 +76,11 @@ def grid_search(
             raise PlanningError(str(exc)) from None
     si = snap_to_grid(grid, s, "start")
     gi = snap_to_grid(grid, g, "goal")
-    cost_field = height_above_support(grid) if altitude_weight > 0 else _NO_COST
+    cost_field = _NO_COST
+    if altitude_weight > 0:
+        cost_field = altitude_weight * height_above_support(grid)
+    if clearance_weight > 0 and preferred_clearance > 0:
+        cost_field = cost_field + clearance_weight * clearance_deficit(grid, preferred_clearance)
     idx, cost, expanded = best_first_search(
         grid.occupied,
         grid.resolution,
@@ -73,7 +88,7 @@ def grid_search(
         gi,
         1.0 if method == "astar" else 0.0,
         cost_field,
-        float(altitude_weight),
+        1.0 if cost_field.shape == grid.shape else 0.0,
     )
     if len(idx) == 0:
         raise NoPathError(

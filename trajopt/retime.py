@@ -3,7 +3,7 @@
 A speed profile k(tau) > 0 over the original time tau in [0, T] gives the new time
 t(tau) = integral_0^tau ds / k(s) (k < 1 slower, k > 1 faster). The retimed trajectory is the
 rest-to-rest minimum snap through the original positions at knots every ``knot_spacing``
-seconds of tau, reached at the new times t(tau_k): a polynomial again, pinned to the old
+seconds of tau (and at most MAX_GAP of them apart in t), reached at the new times t(tau_k): a polynomial again, pinned to the old
 geometry at every knot (the caller re-checks the margin between them).
 """
 
@@ -14,6 +14,9 @@ from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solve import solve
 from quadlab.trajopt.trajectory import PiecewisePolynomial
+
+MAX_GAP = 4.0
+"""Largest new-time gap between knots, in knot spacings."""
 
 
 def retime_map(grid: np.ndarray, speed: np.ndarray) -> np.ndarray:
@@ -49,4 +52,17 @@ def retime(
     t_new = retime_map(grid, speed)
     knots = np.linspace(0.0, T, max(2, int(np.ceil(T / knot_spacing))) + 1)
     times = np.interp(knots, grid, t_new)
+    # a stretch slowed a lot would leave knots far apart in the new time, and the polynomial
+    # between them free to wander off the geometry: split such gaps (at most MAX_GAP knot
+    # spacings of new time each)
+    parts = np.maximum(1, np.ceil(np.diff(times) / (MAX_GAP * knot_spacing))).astype(int)
+    if parts.max() > 1:
+        knots = np.concatenate(
+            [
+                np.linspace(a, b, k, endpoint=False)
+                for a, b, k in zip(knots[:-1], knots[1:], parts, strict=True)
+            ]
+            + [knots[-1:]]
+        )
+        times = np.interp(knots, grid, t_new)
     return solve(MinDerivativeProblem(trajectory.evaluate(knots), np.diff(times), 4)).trajectory

@@ -1,8 +1,8 @@
-"""Collision-safe, dynamically feasible minimum snap: waypoint insertion, optimised times,
+"""Collision-safe, dynamically feasible minimum snap (or jerk): waypoint insertion, optimised times,
 uniform time scaling to the limits, and a final check by the collision layer's rule.
 
-The smooth polynomial cuts corners. Where a segment comes closer than the margin, a
-waypoint is inserted at the midpoint of that straight path segment (which keeps the margin,
+The smooth polynomial cuts corners (and may bulge out of the world's bounds). Where a segment
+comes closer than the margin or leaves the bounds, a waypoint is inserted at the midpoint of that straight path segment (which keeps the margin,
 since the planner's path does), and the trajectory is solved again (Richter, Bry & Roy,
 2013), until the sampling rule passes. Segment times follow the chosen allocation; a uniform
 time scaling then makes every dynamic limit hold (the geometry, and so the clearance, does
@@ -33,6 +33,11 @@ from quadlab.trajopt.trajectory import PiecewisePolynomial
 from quadlab.trajopt.verify import verification_samples, verify_trajectory
 
 ALLOCATIONS = ("distance", "trapezoidal", "optimized")
+ORDERS = {3: "jerk", 4: "snap"}
+"""Derivative orders the objective may minimise: 4 (minimum snap, the default) or 3 (minimum
+jerk: its solution is C^4 at the waypoints too, and a controller without angular-rate
+feedforward, whose tracking error is about its lag x jerk / position gain, follows it
+closer)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +52,7 @@ class SafeTrajectory:
         time_scale: the uniform factor applied at the end (> 1 slower, < 1 faster).
         inserted: waypoints inserted; iterations: solve-and-check rounds.
         allocation: the time allocation used; generation_time: s.
+        order: the derivative order minimised (see ORDERS).
     """
 
     trajectory: PiecewisePolynomial
@@ -59,6 +65,7 @@ class SafeTrajectory:
     iterations: int
     allocation: str
     generation_time: float
+    order: int = 4
 
     def summary(self) -> dict:
         return {
@@ -68,6 +75,7 @@ class SafeTrajectory:
             "iterations": self.iterations,
             "time_scale": self.time_scale,
             "allocation": self.allocation,
+            "objective": f"min-{ORDERS[self.order]}",
             "min_clearance": self.margin_check.min_clearance,
             "margin": self.margin_check.margin,
             "generation_time": self.generation_time,
@@ -76,21 +84,39 @@ class SafeTrajectory:
 
 
 def _times(
-    wps: np.ndarray, allocation: str, limits: DynamicLimits, speed: float, weight: float
+    wps: np.ndarray, allocation: str, limits: DynamicLimits, speed: float, weight: float, r: int
 ) -> np.ndarray:
     if allocation == "distance":
         return distance_over_speed(wps, speed)
     a_max = np.sqrt(max(limits.thrust_accel**2 - GRAVITY**2, 1e-6))
     trap = trapezoidal_times(wps, limits.max_speed, a_max)
-    return trap if allocation == "trapezoidal" else optimize_times(wps, trap, weight)
+    return trap if allocation == "trapezoidal" else optimize_times(wps, trap, weight, r)
+
+
+def with_approach(path: np.ndarray, distance: float) -> np.ndarray:
+    """(N or N + 1, 3) ``path`` with a waypoint ``distance`` m before its last point on its
+    last segment, if that segment is longer than 1.5 x ``distance`` (the point lies on the
+    segment, so the path keeps whatever clearance it had). A controller that lags its
+    reference overshoots the goal less when the stop is made along a straight line."""
+    if not (np.isfinite(distance) and distance >= 0):
+        raise TrajoptError(f"approach must be a distance >= 0 m, got {distance}")
+    p = np.asarray(path, dtype=float)
+    if distance == 0 or len(p) < 2:
+        return p
+    d = p[-2] - p[-1]
+    length = float(np.linalg.norm(d))
+    if length <= 1.5 * distance:
+        return p
+    return np.insert(p, len(p) - 1, p[-1] + d * (distance / length), axis=0)
 
 
 def _violating_segments(
     world: World, traj: PiecewisePolynomial, margin: float, spacing: float
 ) -> np.ndarray:
     t, _ = verification_samples(traj, spacing)
-    clr = np.asarray(points_clearance(traj.evaluate(t), world.obstacles))
-    bad_t = t[clr < margin + spacing / 2]
+    pts = traj.evaluate(t)
+    clr = np.asarray(points_clearance(pts, world.obstacles))
+    bad_t = t[(clr < margin + spacing / 2) | ~np.asarray(world.contains(pts))]
     seg = np.clip(np.searchsorted(traj.breaks, bad_t, side="right") - 1, 0, traj.num_segments - 1)
     return np.unique(seg)
 
@@ -107,6 +133,8 @@ def safe_min_snap(
     scale: bool = True,
     max_iterations: int = 30,
     spacing: float = 0.01,
+    order: int = 4,
+    approach: float = 0.0,
 ) -> SafeTrajectory:
     """Minimum snap through ``path`` that keeps ``margin`` (m) and the dynamic limits.
 
@@ -121,6 +149,10 @@ def safe_min_snap(
         scale: finish with the uniform time scaling to the limits (else only check them).
         max_iterations: insertion rounds before giving up.
         spacing: curve length between verification samples, m.
+        order: derivative order minimised, 4 (snap) or 3 (jerk); see ORDERS.
+        approach: m; a waypoint this far before the goal on the path's last straight
+            segment (if it is longer than 1.5 x ``approach``), so the trajectory stops
+            along a straight line (see ``with_approach``); 0 for none.
 
     Raises:
         TrajoptError: the path itself is too close to an obstacle (says where), no clear
@@ -129,8 +161,10 @@ def safe_min_snap(
     t_start = time.perf_counter()
     if allocation not in ALLOCATIONS:
         raise TrajoptError(f"unknown allocation {allocation!r} (expected one of {ALLOCATIONS})")
+    if order not in ORDERS:
+        raise TrajoptError(f"order must be one of {sorted(ORDERS)} (jerk, snap), got {order!r}")
     limits = limits or DynamicLimits()
-    wps = drop_repeated_points(np.asarray(path, dtype=float))
+    wps = with_approach(drop_repeated_points(np.asarray(path, dtype=float)), approach)
     seg_clr = world.segment_clearance(wps[:-1], wps[1:]) if len(wps) > 1 else np.array([np.inf])
     if seg_clr.min() < margin:
         i = int(np.argmin(seg_clr))
@@ -142,15 +176,15 @@ def safe_min_snap(
     inserted = 0
     it = 0
     for it in range(1, max_iterations + 1):  # noqa: B007 - reported below
-        times = _times(wps, allocation, limits, speed, weight)
-        traj = solve(MinDerivativeProblem(wps, times, 4)).trajectory
+        times = _times(wps, allocation, limits, speed, weight, order)
+        traj = solve(MinDerivativeProblem(wps, times, order)).trajectory
         bad = _violating_segments(world, traj, margin, spacing)
         if len(bad) == 0:
             break
         if len(wps) + len(bad) > 4 * len(path) + 64:
             raise TrajoptError(
                 f"no clear minimum-snap trajectory: {inserted} waypoints inserted and segments "
-                f"{bad.tolist()} still come within {margin:g} m of an obstacle (the path leaves no "
+                f"{bad.tolist()} still come within {margin:g} m of an obstacle or leave the bounds (the path leaves no "
                 "room between its own clearance and the margin: plan with a larger margin)"
             )
         mids = 0.5 * (wps[bad] + wps[bad + 1])
@@ -159,7 +193,7 @@ def safe_min_snap(
     else:
         raise TrajoptError(
             f"no clear minimum-snap trajectory after {max_iterations} rounds ({inserted} waypoints inserted); "
-            f"segments {bad.tolist()} still come within {margin:g} m of an obstacle"
+            f"segments {bad.tolist()} still come within {margin:g} m of an obstacle or leave the bounds"
         )
     factor = 1.0
     if scale:
@@ -172,7 +206,8 @@ def safe_min_snap(
     final = verify_trajectory(world, traj, margin, spacing, checker)
     if not final.ok:  # never return an unchecked trajectory
         raise TrajoptError(
-            f"the final trajectory fails the margin check (clearance {final.min_clearance:.4f} m)"
+            f"the final trajectory fails the margin check (clearance {final.min_clearance:.4f} m, "
+            f"{final.outside_bounds} samples outside the bounds)"
         )
     return SafeTrajectory(
         traj,
@@ -185,4 +220,5 @@ def safe_min_snap(
         it,
         allocation,
         time.perf_counter() - t_start,
+        order,
     )

@@ -56,3 +56,33 @@ def test_rotorpy_default_controller_is_rotorpys_se3control(leg):
     n = min(len(theirs), len(ours))
     assert n > 0.9 * len(ours)
     np.testing.assert_allclose(theirs[:n], ours[:n], atol=1e-6)
+
+
+def test_rotorpy_default_controller_matches_rotorpy_when_rotors_saturate():
+    """An aggressive trajectory (the optimised one, which RotorPy's controller cannot fly
+    on this leg) saturates rotors; with RotorPy's plain mixer inverse the two loops still
+    agree to 1e-6 m while RotorPy's runs (it stops at its first contact)."""
+    from quadlab.control.rotorpy_adapter import fly_in_rotorpy
+    from quadlab.control.tracking import rotorpy_default_controller
+    from quadlab.experiments.pipeline import make_trajectory
+
+    w = load_world("lab_maze_3")
+    tr = make_trajectory(w, "min-snap", optimize_time=True).trajectory
+    kw = {"physics_rate": 500.0, "control_rate": 500.0, "robot_radius": 0.0}
+    ours = simulate(tr, w, controller=rotorpy_default_controller(), **kw)
+    theirs = fly_in_rotorpy(tr, w, sim_rate=500.0, safety_margin=0.0)["state"]["x"]
+    n = min(len(theirs), len(ours.positions))
+    assert (ours.commands[:n] >= 2500.0 - 1e-9).any(axis=1).mean() > 0.05  # saturated
+    np.testing.assert_allclose(theirs[:n], ours.positions[:n], atol=1e-6)
+    # the priority mixer (quadlab's default) would fail that comparison: it flies
+    # differently once rotors saturate
+    prio = SE3Controller(gains=rotorpy_default_controller().gains, angular_feedforward=False)
+    other = simulate(tr, w, controller=prio, **kw).positions
+    assert np.abs(other[:n] - theirs[:n]).max() > 1e-5
+
+
+def test_unknown_allocation_is_refused():
+    from quadlab.control import ControlError
+
+    with pytest.raises(ControlError, match="allocation must be one of"):
+        SE3Controller(allocation="pseudo-inverse")

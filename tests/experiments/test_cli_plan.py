@@ -22,6 +22,16 @@ def test_plan_text_with_options(capsys):
     assert capsys.readouterr().out.startswith("dijkstra:")
 
 
+def test_plan_wide_berth(capsys):
+    assert main(["plan", "lab_maze_1", "--shortcut", "--json"]) == 0
+    short = json.loads(capsys.readouterr().out)
+    args = ["plan", "lab_maze_1", "--shortcut", "--json", "--clearance-weight", "3"]
+    assert main([*args, "--preferred-clearance", "0.5"]) == 0
+    wide = json.loads(capsys.readouterr().out)
+    assert wide["path"] != short["path"] and wide["min_clearance"] >= 0.25
+    assert short["length"] < wide["length"] < 1.3 * short["length"]
+
+
 def test_plan_no_path_exits_1(capsys, shared_map):
     assert main(["plan", str(shared_map("test_impossible.json")), "--margin", "0.1"]) == 1
     err = capsys.readouterr().err
@@ -36,6 +46,8 @@ def test_plan_no_path_exits_1(capsys, shared_map):
         ["plan", "lab_maze_1", "--resolution", "0"],
         ["plan", "lab_maze_1", "--method", "nope"],
         ["plan", "nowhere_map"],
+        ["plan", "lab_maze_1", "--clearance-weight", "-2"],
+        ["plan", "lab_maze_1", "--method", "rrtconnect", "--clearance-weight", "2"],
     ],
 )
 def test_plan_bad_input_exits_2(capsys, args):

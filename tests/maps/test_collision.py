@@ -47,3 +47,12 @@ def test_spacing_smaller_than_gaps_is_refused():
         check_samples(THIN, pts, margin=0.1, spacing=0.5)
     with pytest.raises(CollisionError, match="margin"):
         check_path(THIN, pts, margin=-1.0)
+
+
+def test_samples_outside_the_bounds_fail_the_check():
+    w = world_from_dict({"bounds": {"extents": [0, 1, 0, 1, 0, 1]}, "blocks": []})
+    inside = np.array([[0.5, 0.5, z] for z in np.linspace(0.2, 1.0, 81)])
+    ok = check_samples(w, inside, 0.1)
+    assert ok.ok and ok.outside_bounds == 0  # on the ceiling still counts as inside
+    out = check_samples(w, np.vstack([inside, [[0.5, 0.5, 1.01]]]), 0.1)
+    assert not out.ok and out.outside_bounds == 1 and out.first_violation == 81

@@ -161,3 +161,60 @@ def test_optimized_trajectories_keep_margin_and_limits_on_shared_course_and_lab_
         assert r.check.ok and r.check.min_clearance >= margin, n
         assert verify_trajectory(w, r.trajectory, margin).ok, n
         assert check_limits(r.trajectory, AGGRESSIVE_LIMITS).ok, n
+
+
+def _jerk_cost(traj, n: int = 20000) -> float:
+    t = np.linspace(0.0, traj.duration, n)
+    return float(np.trapezoid(np.sum(traj.evaluate(t, 3) ** 2, axis=1), t))
+
+
+def test_minimum_jerk_order():
+    w = load_world("lab_maze_1")
+    path = plan(w, margin=0.3, shortcut=True).path
+    s = safe_min_snap(w, path, 0.28, order=3)
+    assert s.margin_check.ok and s.report.ok and s.summary()["objective"] == "min-jerk"
+    tr = s.trajectory
+    assert tr.degree == 5
+    # the minimum-jerk optimum is C^4 at the free waypoints (2r - 2 = 4)
+    for b in tr.breaks[1:-1]:
+        for k in range(5):
+            left, right = tr.evaluate(np.array([b - 1e-9]), k), tr.evaluate(np.array([b]), k)
+            np.testing.assert_allclose(left, right, atol=1e-5 * max(1.0, np.abs(right).max()))
+    # and has the least integral of squared jerk among trajectories through the same
+    # waypoints at the same times (here: the minimum snap one), to quadrature accuracy
+    from quadlab.trajopt.qp.problem import MinDerivativeProblem
+    from quadlab.trajopt.qp.solve import solve
+
+    snap = solve(MinDerivativeProblem(s.waypoints, tr.durations, 4)).trajectory
+    jerk = solve(MinDerivativeProblem(s.waypoints, tr.durations, 3))
+    assert jerk.cost == pytest.approx(_jerk_cost(tr), rel=1e-4)
+    assert _jerk_cost(tr) < _jerk_cost(snap)
+    with pytest.raises(TrajoptError, match="order must be one of"):
+        safe_min_snap(w, path, 0.28, order=5)
+
+
+def test_approach_waypoint_lies_on_the_last_segment():
+    from quadlab.trajopt.safe import with_approach
+
+    p = np.array([[0.0, 0, 1], [2.0, 0, 1], [2.0, 3.0, 1]])
+    q = with_approach(p, 0.4)
+    assert len(q) == 4
+    np.testing.assert_allclose(q[2], [2.0, 2.6, 1.0], atol=1e-12)
+    np.testing.assert_array_equal(with_approach(p, 2.5), p)  # 3 m segment: too short
+    np.testing.assert_array_equal(with_approach(p, 0.0), p)
+    with pytest.raises(TrajoptError, match="approach"):
+        with_approach(p, -0.1)
+
+
+def test_a_trajectory_that_bulges_out_of_the_bounds_gets_waypoints():
+    from quadlab.maps import world_from_dict
+
+    w = world_from_dict({"bounds": {"extents": [0, 3, 0, 1, 0, 1.0]}, "blocks": []})
+    path = np.array([[0.5, 0.5, 0.3], [0.5, 0.5, 0.95], [2.5, 0.5, 0.95], [2.5, 0.5, 0.3]])
+    plain = min_snap(path, speed=1.0)  # swings 2.7 m above the 1 m ceiling
+    plain_check = verify_trajectory(w, plain, 0.0)
+    assert not plain_check.ok and plain_check.outside_bounds > 0
+    s = safe_min_snap(w, path, 0.0)
+    t = np.linspace(0.0, s.trajectory.duration, 5000)
+    assert s.inserted >= 1 and s.margin_check.outside_bounds == 0
+    assert np.all(w.contains(s.trajectory.evaluate(t)))
