@@ -253,12 +253,12 @@ def simulate(
             collision_time = float(t[contact + 1]) if contact + 1 < len(t) else float(t[-1])
             keep = contact + 2
             t, states, refs, cmds = t[:keep], states[:keep], refs[:keep], cmds[: keep - 1]
-    goal = (
-        refs[-1, 0:3]
-        if status != "completed"
-        else reference_rows(trajectory, np.array([tf]))[0, 0:3]
-    )
-    ftime = _flight_time(t, states[:, 0:3], goal)
+    # a flight that collided or lost control never reached the goal (its last reference
+    # point is not the goal)
+    ftime = float("nan")
+    if status == "completed":
+        goal = reference_rows(trajectory, np.array([tf]))[0, 0:3]
+        ftime = _flight_time(t, states[:, 0:3], goal)
     reached = status == "completed" and not np.isnan(ftime)
     if status == "completed" and not reached:
         status = "timed_out"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from quadlab.control import simulate
 from quadlab.experiments.cmd_plan import (
@@ -11,6 +10,7 @@ from quadlab.experiments.cmd_plan import (
     add_trajectory_options,
     trajectory_from_args,
 )
+from quadlab.experiments.results import strict_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,7 +49,7 @@ def _fly(args: argparse.Namespace) -> int:
             f"{world.name}: {res.kind} via {res.plan.method}",
         ).savefig(args.plot, dpi=110)
     if args.json:
-        print(json.dumps(out))
+        print(strict_json(out))
     else:
         print(
             f"{world.name} {res.kind} via {res.plan.method}: {log.status}, flight time {log.flight_time:.2f} s, "

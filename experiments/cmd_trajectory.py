@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from quadlab.experiments.cmd_plan import (
     add_planner_options,
     add_trajectory_options,
     trajectory_from_args,
 )
+from quadlab.experiments.results import strict_json
 from quadlab.trajopt.exports import write_crazyflie, write_csv
 
 
@@ -31,7 +31,7 @@ def _trajectory(args: argparse.Namespace) -> int:
     write_csv(res.trajectory, args.csv)
     s = res.summary()
     if args.json:
-        print(json.dumps(s))
+        print(strict_json(s))
     else:
         ok = "keeps" if s["keeps_margin"] else "does NOT keep"
         print(

@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from quadlab.experiments.combos import ROW_KEYS
 
 
@@ -28,6 +29,26 @@ def _clean(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def strict_json(obj: Any) -> str:
+    """``json.dumps`` with non-finite numbers (nan flight times, inf clearances) as null,
+    nested dicts and lists included: standard JSON that every parser reads."""
+
+    def clean(v: Any) -> Any:
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if isinstance(v, (float, np.floating)):
+            return float(v) if math.isfinite(v) else None
+        if isinstance(v, np.bool_):
+            return bool(v)
+        if isinstance(v, np.integer):
+            return int(v)
+        return v
+
+    return json.dumps(clean(obj), allow_nan=False)
 
 
 class ResultStore:

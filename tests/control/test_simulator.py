@@ -38,6 +38,19 @@ def test_collision_between_steps_is_caught():
     assert log.status == "collided" and log.min_clearance < 0
     assert tr.duration / 3 < log.collision_time < tr.duration * 2 / 3
     assert log.positions[-1][0] < 3.2  # log cut at the contact
+    assert np.isnan(log.flight_time) and not log.reached_goal
+
+
+def test_a_collided_flight_has_no_flight_time():
+    # the vehicle tracks its reference closely, so where it hits it is within the goal
+    # tolerance of the reference point of that moment: that point is not the goal
+    w = world_from_dict(
+        {"bounds": {"extents": [0, 4, 0, 2, 0, 2]}, "blocks": [{"extents": [2, 2.5, 0, 2, 0, 2]}]}
+    )
+    tr = min_snap(np.array([[0.5, 1, 1], [3.5, 1, 1]]), speed=1.0)  # straight into the block
+    log = simulate(tr, w)
+    assert log.status == "collided" and np.isnan(log.flight_time)
+    assert np.isnan(log.summary()["flight_time"]) and not log.summary()["success"]
 
 
 def test_timed_out_and_diverged():

@@ -34,3 +34,11 @@ def test_fly_json_and_plot(tmp_path, capsys):
 def test_fly_bad_input_exits_2(capsys):
     assert main(["fly", "lab_maze_1", "--speed", "0"]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_a_failed_flight_exits_1_with_strict_json(capsys):
+    # the report's hurdle experiment: a reduced margin at 2 m/s overshoots into the edge
+    assert main(["fly", "lab_maze_3", "--margin", "0.1", "--speed", "2", "--json"]) == 1
+    text = capsys.readouterr().out
+    out = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+    assert out["collided"] and out["flight_time"] is None and "NaN" not in text
