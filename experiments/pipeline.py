@@ -47,10 +47,11 @@ TRACKABLE_CANDIDATES = tuple(
 )
 """Tried by ``make_trajectory(..., trackable_by=...)``; of the trajectories every named
 controller flies keeping the margin, the one the first named controller flies soonest to
-the goal (flight time) wins. A controller without angular-rate feedforward
-errs by about its lag x jerk / position gain (~0.037 s^3 x jerk for RotorPy's SE3Control on
-the Crazyflie), so minimum jerk, and paths that keep clear where the map has room, let it
-fly faster; which combination is fastest depends on the map."""
+the goal (flight time) wins. A controller without angular-rate feedforward errs by about
+its lag x jerk / position gain (~0.24 s / 6.5 s^-2 = 0.037 s^3 x jerk for RotorPy's
+SE3Control on the Crazyflie), so minimum jerk, paths that keep clear where the map has
+room, and a straight final approach let it fly faster; which combination is fastest
+depends on the map."""
 
 
 @dataclass(frozen=True)
@@ -211,12 +212,16 @@ def _trackable(
 
     controllers = tracking_controllers(names)
     t0 = time.perf_counter()
-    best, failures = None, []
+    best, failures, tried = None, [], set()
     for cand in TRACKABLE_CANDIDATES:
         opts = dict(plan_options)
         if "clearance_weight" not in opts:
             opts["clearance_weight"] = cand.clearance_weight
             opts["preferred_clearance"] = cand.preferred_clearance
+        key = (cand.order, cand.approach, opts["clearance_weight"], opts.get("preferred_clearance"))
+        if key in tried:  # the caller's berth setting makes some candidates the same
+            continue
+        tried.add(key)
         try:
             p, safe = _optimized(world, method, margin, limits, opts, cand.order, cand.approach)
             # a candidate slowed to twice the best one's duration cannot win: stop it there

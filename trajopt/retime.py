@@ -3,8 +3,9 @@
 A speed profile k(tau) > 0 over the original time tau in [0, T] gives the new time
 t(tau) = integral_0^tau ds / k(s) (k < 1 slower, k > 1 faster). The retimed trajectory is the
 rest-to-rest minimum snap through the original positions at knots every ``knot_spacing``
-seconds of tau (and at most MAX_GAP of them apart in t), reached at the new times t(tau_k): a polynomial again, pinned to the old
-geometry at every knot (the caller re-checks the margin between them).
+seconds of tau (and at most MAX_GAP spacings apart in t), reached at the new times t(tau_k):
+a polynomial again, pinned to the old geometry at every knot (the caller re-checks the
+margin between them).
 """
 
 from __future__ import annotations
@@ -57,12 +58,12 @@ def retime(
     # spacings of new time each)
     parts = np.maximum(1, np.ceil(np.diff(times) / (MAX_GAP * knot_spacing))).astype(int)
     if parts.max() > 1:
-        knots = np.concatenate(
+        times = np.concatenate(
             [
                 np.linspace(a, b, k, endpoint=False)
-                for a, b, k in zip(knots[:-1], knots[1:], parts, strict=True)
+                for a, b, k in zip(times[:-1], times[1:], parts, strict=True)
             ]
-            + [knots[-1:]]
+            + [times[-1:]]
         )
-        times = np.interp(knots, grid, t_new)
+        knots = np.interp(times, t_new, grid)  # evenly spaced in the new time
     return solve(MinDerivativeProblem(trajectory.evaluate(knots), np.diff(times), 4)).trajectory

@@ -42,6 +42,22 @@ def test_local_slowdown_adds_the_integral_of_the_stretch(traj):
     assert out.duration == pytest.approx(t_new[-1], rel=1e-12)
 
 
+def test_a_strong_slowdown_keeps_knots_close_in_the_new_time(traj):
+    from quadlab.trajopt.retime import MAX_GAP
+
+    grid = np.linspace(0, traj.duration, 2001)
+    ramp = np.clip(np.minimum(grid - 0.8, 2.2 - grid) / 0.4, 0.0, 1.0)
+    speed = 1.0 - 0.9 * (0.5 - 0.5 * np.cos(np.pi * ramp))  # a smooth dip to 0.1
+    out = retime(traj, grid, speed, knot_spacing=0.15)
+    assert np.diff(out.breaks).max() <= MAX_GAP * 0.15 + 1e-9
+    # the slowed stretch still follows the original curve: within 5 mm of it (knots 0.15 s
+    # of tau apart, 1.46 s of new time in the dip, would leave it by 11 cm)
+    t_new = retime_map(grid, speed)
+    got = out(np.interp(np.linspace(0.8, 2.2, 281), grid, t_new))
+    ref = traj(np.linspace(0.6, 2.4, 6001))
+    assert np.linalg.norm(got[:, None, :] - ref[None, :, :], axis=2).min(axis=1).max() < 5e-3
+
+
 @pytest.mark.parametrize(
     "grid, speed, words",
     [
