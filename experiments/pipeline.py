@@ -31,18 +31,26 @@ AGGRESSIVE_LIMITS = DynamicLimits(
 class TrackableCandidate:
     """One way to build a trackable trajectory: the objective's derivative order (4 snap,
     3 jerk), the planner's wide-berth cost (``clearance_weight`` 1/m, 0 for the shortest
-    path; ``preferred_clearance`` m) and the straight final ``approach`` (m, 0 for none;
-    ``trajopt.safe.with_approach``)."""
+    path; ``preferred_clearance`` m), the straight final ``approach`` (m, 0 for none;
+    ``trajopt.safe.with_approach``) and the clearance ``allowance`` (m) the trajectory keeps
+    beyond the margin (the flights are checked anyway; more room for them can still make
+    a faster trajectory, or a longer route)."""
 
     order: int
     clearance_weight: float = 0.0
     preferred_clearance: float = 0.6
     approach: float = 0.0
+    allowance: float = TRACKING_ALLOWANCE
 
 
 TRACKABLE_CANDIDATES = tuple(
-    TrackableCandidate(order, weight, preferred, approach)
-    for order, weight, preferred in ((4, 0.0, 0.6), (3, 3.0, 0.5), (3, 6.0, 0.5), (3, 10.0, 0.6))
+    TrackableCandidate(order, approach=approach, allowance=allowance)
+    for order in (4, 3)
+    for allowance in (TRACKING_ALLOWANCE, TRACKING_ALLOWANCE / 2, 0.0)
+    for approach in (0.0, 0.25)
+) + tuple(
+    TrackableCandidate(3, weight, preferred, approach)
+    for weight, preferred in ((3.0, 0.5), (6.0, 0.5), (10.0, 0.6))
     for approach in (0.0, 0.25)
 )
 """Tried by ``make_trajectory(..., trackable_by=...)``; of the trajectories every named
@@ -179,19 +187,20 @@ def _optimized(
     plan_options: dict,
     order: int = 4,
     approach: float = 0.0,
+    allowance: float = TRACKING_ALLOWANCE,
 ) -> tuple[PlanResult, SafeTrajectory]:
     """Plan with the optimised margins and build the collision-safe, limit-scaled trajectory."""
     # the extra clearance is worth having where the map has room for it: a map too narrow
     # for it falls back to half of it, then to none
-    for allowance in (TRACKING_ALLOWANCE, TRACKING_ALLOWANCE / 2, 0.0):
+    for extra in dict.fromkeys((allowance, allowance / 2, 0.0)):
         traj_margin, plan_margin = optimized_margins(
-            world, margin, plan_options.get("start"), plan_options.get("goal"), allowance
+            world, margin, plan_options.get("start"), plan_options.get("goal"), extra
         )
         try:
             p = plan(world, method=method, margin=plan_margin, shortcut=True, **plan_options)
             break
         except NoPathError:
-            if allowance == 0.0:
+            if extra == 0.0:
                 raise
     return p, safe_min_snap(world, p.path, traj_margin, limits, order=order, approach=approach)
 
@@ -218,12 +227,20 @@ def _trackable(
         if "clearance_weight" not in opts:
             opts["clearance_weight"] = cand.clearance_weight
             opts["preferred_clearance"] = cand.preferred_clearance
-        key = (cand.order, cand.approach, opts["clearance_weight"], opts.get("preferred_clearance"))
+        key = (
+            cand.order,
+            cand.approach,
+            cand.allowance,
+            opts["clearance_weight"],
+            opts.get("preferred_clearance"),
+        )
         if key in tried:  # the caller's berth setting makes some candidates the same
             continue
         tried.add(key)
         try:
-            p, safe = _optimized(world, method, margin, limits, opts, cand.order, cand.approach)
+            p, safe = _optimized(
+                world, method, margin, limits, opts, cand.order, cand.approach, cand.allowance
+            )
             # a candidate slowed to twice the best one's duration cannot win: stop it there
             cap = None if best is None else 2.0 * best[2].trajectory.duration
             tracked = retime_until_tracked(
@@ -252,6 +269,7 @@ def _trackable(
         "clearance_weight": opts["clearance_weight"],
         "preferred_clearance": opts["preferred_clearance"],
         "approach": cand.approach,
+        "allowance": cand.allowance,
         "retime_rounds": tracked.rounds,
         "slowdown": tracked.slowdown,
         "tracking_flights": {

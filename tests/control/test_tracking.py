@@ -104,9 +104,9 @@ def test_trackable_candidates_on_a_lab_leg():
 # issue's 2.30 s and 2.71 s, the figures measured when this was written plus 5 %
 FLIGHT_TIME_BOUND = {
     "test_maze": 5.3,
-    "maze_2022_1": 2.54,
+    "maze_2022_1": 2.46,
     "maze_2022_2": 1.714,
-    "maze_2022_3": 3.49,
+    "maze_2022_3": 2.92,
 }
 
 
