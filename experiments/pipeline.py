@@ -62,6 +62,10 @@ room, and a straight final approach let it fly faster; which combination is fast
 depends on the map."""
 
 
+PRUNE_FACTOR = 1.25
+"""A trackable candidate is dropped once its duration exceeds this many times the best's."""
+
+
 @dataclass(frozen=True)
 class TrajectoryResult:
     """A planned path, the trajectory generated along it and its margin check."""
@@ -241,8 +245,11 @@ def _trackable(
             p, safe = _optimized(
                 world, method, margin, limits, opts, cand.order, cand.approach, cand.allowance
             )
-            # a candidate slowed to twice the best one's duration cannot win: stop it there
-            cap = None if best is None else 2.0 * best[2].trajectory.duration
+            # retiming only slows a trajectory down: one already well past the best one's
+            # duration cannot win (flight times follow durations to within ~0.3 s)
+            cap = None if best is None else PRUNE_FACTOR * best[2].trajectory.duration
+            if cap is not None and safe.trajectory.duration > cap:
+                continue
             tracked = retime_until_tracked(
                 safe.trajectory,
                 world,
