@@ -128,6 +128,19 @@ def _max_step(a, b, lo, hi):
 
 
 @njit(cache=True)
+def mixer(p):
+    """(4, 4) A with [u1, moment] = A @ rotor thrusts for the vehicle vector p."""
+    kt, km = p[5], p[6]
+    a = np.empty((4, 4))
+    for i in range(4):
+        a[0, i] = 1.0
+        a[1, i] = p[16 + 3 * i]
+        a[2, i] = -p[15 + 3 * i]
+        a[3, i] = km / kt * p[27 + i]
+    return a
+
+
+@njit(cache=True)
 def allocate(u1, moment, p):
     """Rotor-speed commands (4,) for collective thrust u1 (N) and body moment (3,).
 
@@ -135,15 +148,9 @@ def allocate(u1, moment, p):
     into what four rotors can give), then roll and pitch moments (scaled down together),
     then yaw (scaled down); rotor thrusts are never negative.
     """
-    kt, km = p[5], p[6]
+    kt = p[5]
     fmin, fmax = kt * p[8] ** 2, kt * p[9] ** 2
-    a = np.empty((4, 4))
-    for i in range(4):
-        a[0, i] = 1.0
-        a[1, i] = p[16 + 3 * i]
-        a[2, i] = -p[15 + 3 * i]
-        a[3, i] = km / kt * p[27 + i]
-    ainv = np.linalg.inv(a)
+    ainv = np.linalg.inv(mixer(p))
     u1c = min(max(u1, 4 * fmin), 4 * fmax)
     base = ainv[:, 0] * u1c
     rp = ainv[:, 1] * moment[0] + ainv[:, 2] * moment[1]
@@ -163,14 +170,8 @@ def allocate_direct(u1, moment, p):
     """Rotor-speed commands (4,) by the plain inverse of the mixer, as RotorPy's SE3Control
     does: rotor thrusts f = A^-1 [u1, moment], speeds sign(f) sqrt(|f| / k_thrust), no
     priority (the plant clips them to its speed range)."""
-    kt, km = p[5], p[6]
-    a = np.empty((4, 4))
-    for i in range(4):
-        a[0, i] = 1.0
-        a[1, i] = p[16 + 3 * i]
-        a[2, i] = -p[15 + 3 * i]
-        a[3, i] = km / kt * p[27 + i]
-    f = np.linalg.solve(a, np.array([u1, moment[0], moment[1], moment[2]]))
+    kt = p[5]
+    f = np.linalg.solve(mixer(p), np.array([u1, moment[0], moment[1], moment[2]]))
     cmd = np.empty(4)
     for i in range(4):
         cmd[i] = np.sign(f[i]) * np.sqrt(abs(f[i]) / kt)
