@@ -128,7 +128,10 @@ def reference_rows(trajectory: Any, times: np.ndarray) -> np.ndarray:
     return rows
 
 
-def _flight_time(t: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> float:
+def time_at_goal(t: np.ndarray, pos: np.ndarray, goal: np.ndarray) -> float:
+    """Time (s) from which the (N, 3) positions at the (N,) times t stay within
+    GOAL_TOLERANCE of ``goal`` (3,): the flight time of a completed flight (nan if the last
+    position is farther, 0 if none is)."""
     far = np.linalg.norm(pos - goal, axis=1) > GOAL_TOLERANCE
     if far[-1]:
         return float("nan")
@@ -258,7 +261,7 @@ def simulate(
     ftime = float("nan")
     if status == "completed":
         goal = reference_rows(trajectory, np.array([tf]))[0, 0:3]
-        ftime = _flight_time(t, states[:, 0:3], goal)
+        ftime = time_at_goal(t, states[:, 0:3], goal)
     reached = status == "completed" and not np.isnan(ftime)
     if status == "completed" and not reached:
         status = "timed_out"

@@ -22,14 +22,12 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import simulate
+from quadlab.control.simulator import time_at_goal
 from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
 from quadlab.experiments.results import strict_json
 from quadlab.maps import World, load_world
 from quadlab.planners import plan
 from quadlab.trajopt import constant_velocity
-
-GOAL_TOLERANCE = 0.1
-"""m: a flight ends when the vehicle stays this close to the goal (as in the simulator)."""
 
 
 def baseline_flight(world: World, margin: float = 0.25) -> dict[str, Any]:
@@ -56,21 +54,16 @@ def baseline_flight(world: World, margin: float = 0.25) -> dict[str, Any]:
 
 def rotorpy_flight(world: World, trajectory: Any) -> dict[str, Any]:
     """RotorPy's SE3Control in RotorPy's simulator (500 Hz): exit, exact clearance of the
-    flown polyline (m), inside the bounds, flight time (s, nan if it never settles)."""
+    flown polyline (m), inside the bounds, flight time (s, the simulator's settle rule)."""
     from quadlab.control.rotorpy_adapter import fly_in_rotorpy
 
     res = fly_in_rotorpy(trajectory, world, sim_rate=500.0, safety_margin=0.0)
-    x, t = res["state"]["x"], res["time"]
-    far = np.nonzero(np.linalg.norm(x - world.goal, axis=1) > GOAL_TOLERANCE)[0]
-    if len(far) == 0:
-        settled = 0.0
-    else:
-        settled = float(t[far[-1] + 1]) if far[-1] + 1 < len(t) else float("nan")
+    x = res["state"]["x"]
     return {
         "exit": str(res["exit"]),
         "min_clearance": float(world.segment_clearance(x[:-1], x[1:]).min()),
         "inside_bounds": bool(np.all(world.contains(x))),
-        "flight_time": settled,
+        "flight_time": time_at_goal(res["time"], x, world.goal),
     }
 
 
