@@ -25,30 +25,25 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _clean(v: Any) -> Any:
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
+def json_ready(v: Any) -> Any:
+    """``v`` with non-finite numbers (nan flight times, inf clearances) as None and numpy
+    scalars as Python ones, nested dicts and lists included."""
+    if isinstance(v, dict):
+        return {k: json_ready(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_ready(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
     return v
 
 
 def strict_json(obj: Any) -> str:
-    """``json.dumps`` with non-finite numbers (nan flight times, inf clearances) as null,
-    nested dicts and lists included: standard JSON that every parser reads."""
-
-    def clean(v: Any) -> Any:
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        if isinstance(v, (float, np.floating)):
-            return float(v) if math.isfinite(v) else None
-        if isinstance(v, np.bool_):
-            return bool(v)
-        if isinstance(v, np.integer):
-            return int(v)
-        return v
-
-    return json.dumps(clean(obj), allow_nan=False)
+    """``json.dumps`` of ``json_ready(obj)``: standard JSON that every parser reads."""
+    return json.dumps(json_ready(obj), allow_nan=False)
 
 
 class ResultStore:
@@ -89,7 +84,7 @@ class ResultStore:
 
     def add(self, row: dict[str, Any]) -> None:
         """Append a finished row and rewrite the summaries atomically."""
-        clean = {k: _clean(v) for k, v in row.items()}
+        clean = json_ready(row)
         with open(self.journal, "a", encoding="utf-8") as f:
             f.write(json.dumps(clean) + "\n")
             f.flush()
