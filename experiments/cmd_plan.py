@@ -46,9 +46,22 @@ def plan_options(args: argparse.Namespace) -> dict:
     return opts
 
 
+def _ratio(text: str) -> float | None:
+    """--bound-ratio: a number >= 1, or 'none'."""
+    if text.lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value >= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1 or 'none', got {text!r}")
+    return value
+
+
 def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:
     """Options of the commands that build a trajectory (trajectory, fly)."""
-    from quadlab.experiments.pipeline import KINDS
+    from quadlab.experiments.pipeline import BOUND_RATIO, KINDS
 
     if kind:
         p.add_argument("--kind", default="constant-velocity", choices=KINDS)
@@ -66,6 +79,14 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
             "without a wide berth, slows each where they do not, keeps the one the first "
             "controller flies fastest",
         )
+        p.add_argument(
+            "--bound-ratio",
+            type=_ratio,
+            default=BOUND_RATIO,
+            metavar="R",
+            help="with --trackable-by: prefer candidates flown within R times the "
+            "time-optimal bound along their path (default 1.5; 'none': the fastest wins)",
+        )
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
 
 
@@ -73,7 +94,7 @@ def trajectory_from_args(
     args: argparse.Namespace, kind: str | None = None, optimize_time: bool | None = None
 ):
     """(world, TrajectoryResult) for the command's options (NoPathError goes to the CLI)."""
-    from quadlab.experiments.pipeline import make_trajectory
+    from quadlab.experiments.pipeline import BOUND_RATIO, make_trajectory
 
     world = load_world(args.map)
     res = make_trajectory(
@@ -84,6 +105,7 @@ def trajectory_from_args(
         margin=args.margin,
         optimize_time=args.optimize_time if optimize_time is None else optimize_time,
         trackable_by=tuple(n for n in getattr(args, "trackable_by", "").split(",") if n),
+        bound_ratio=getattr(args, "bound_ratio", BOUND_RATIO),
         **plan_options(args),
     )
     return world, res

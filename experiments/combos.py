@@ -17,6 +17,7 @@ from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, flight_problem, make
 from quadlab.maps import load_world
 from quadlab.maps.errors import QuadlabError
 from quadlab.trajopt.limits import check_limits
+from quadlab.trajopt.phase_plane import phase_plane_bound
 
 PLANNERS = ("astar", "dijkstra", "rrtconnect")
 """Default planners: the report's two grid searches and one OMPL planner (RRT-Connect, which
@@ -116,9 +117,7 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
         else:
             row["reason"] = problem
         if c.topp and c.trajectory.startswith("min-snap") and np.isfinite(s["flight_time"]):
-            from quadlab.trajopt.topp import time_optimal_bound
-
-            row["topp_ratio"] = s["flight_time"] / time_optimal_bound(
+            row["topp_ratio"] = s["flight_time"] / phase_plane_bound(
                 res.trajectory, AGGRESSIVE_LIMITS.thrust_accel
             )
         if keep is not None:

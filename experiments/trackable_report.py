@@ -6,9 +6,10 @@ A* path with a 0.25 m margin, flown by the report's controller; where that fligh
 closer than the margin, the report's remedy of a larger planning margin), the trackable optimised
 trajectory (``make_trajectory(..., optimize_time=True, trackable_by=("report", "rotorpy"))``),
 its flight time in quadlab, the exact clearance of RotorPy's flown polyline and whether it
-stayed inside the bounds, the time-optimal bound along the trajectory's path (toppra, the
-limits' thrust) and the speed-up over the baseline. Needs the ``test`` extra (rotorpy,
-toppra).
+stayed inside the bounds, the time-optimal bound along the trajectory's path (the exact
+thrust ball of ``trajopt.phase_plane``, the limits' thrust) and the speed-ups over the
+report's settings (the issue's measure) and over their safe remedy. Needs the ``test``
+extra (rotorpy).
 
     python -m quadlab.experiments.trackable_report MAP [MAP ...] [--json OUT]
 """
@@ -32,13 +33,15 @@ from quadlab.trajopt import constant_velocity
 
 def baseline_flight(world: World, margin: float = 0.25) -> dict[str, Any]:
     """The report's settings on ``world``: status, flight time (s) and flown clearance (m),
-    and, where that flight comes closer than ``margin``, the report's remedy: the smallest
-    planning margin (1 cm steps, up to margin + 0.2 m) whose flight keeps ``margin``
-    (``safe_margin``, ``safe_flight_time``; nan if none)."""
+    flown through any contact (contact radius 0, so a flight that comes closer than the
+    margin still has a time), and, where that flight comes closer than ``margin``, the
+    report's remedy: the smallest planning margin (1 cm steps, up to margin + 0.2 m) whose
+    flight keeps ``margin`` (``safe_margin``, ``safe_flight_time``; nan if none)."""
     rows = {}
     for k in range(21):
         m = round(margin + 0.01 * k, 3)
-        s = simulate(constant_velocity(plan(world, margin=m).path, 1.0), world).summary()
+        traj = constant_velocity(plan(world, margin=m).path, 1.0)
+        s = simulate(traj, world, robot_radius=0.0).summary()
         rows[m] = s
         if s["success"] and s["min_clearance"] >= margin:
             break
@@ -69,7 +72,7 @@ def rotorpy_flight(world: World, trajectory: Any) -> dict[str, Any]:
 
 def report_map(source: str, margin: float = 0.25) -> dict[str, Any]:
     """One map's row (see the module docstring)."""
-    from quadlab.trajopt.topp import time_optimal_bound
+    from quadlab.trajopt.phase_plane import phase_plane_bound
 
     world = load_world(source)
     base = baseline_flight(world, margin)
@@ -79,7 +82,7 @@ def report_map(source: str, margin: float = 0.25) -> dict[str, Any]:
     )
     gen = time.perf_counter() - t0
     ours = simulate(res.trajectory, world).summary()
-    bound = time_optimal_bound(res.trajectory, AGGRESSIVE_LIMITS.thrust_accel)
+    bound = phase_plane_bound(res.trajectory, AGGRESSIVE_LIMITS.thrust_accel)
     s = res.summary()
     return {
         "map": world.name,
@@ -91,7 +94,8 @@ def report_map(source: str, margin: float = 0.25) -> dict[str, Any]:
         "generation_time": gen,
         "quadlab": {k: ours[k] for k in ("status", "flight_time", "min_clearance")},
         "rotorpy": rotorpy_flight(world, res.trajectory),
-        "speedup": base["safe_flight_time"] / ours["flight_time"],
+        "speedup": base["flight_time"] / ours["flight_time"],
+        "speedup_over_safe": base["safe_flight_time"] / ours["flight_time"],
         "flight_over_bound": ours["flight_time"] / bound,
     }
 
@@ -108,11 +112,13 @@ def main(argv: list[str] | None = None) -> None:
         rows.append(r)
         b, q, rp = r["baseline"], r["quadlab"], r["rotorpy"]
         print(
-            f"{r['map']}: report's settings {b['status']} ({b['min_clearance']:.3f} m), safe at "
-            f"{b['safe_margin']:.2f} m in {b['safe_flight_time']:.2f} s | {r['kind']} "
-            f"{r['duration']:.2f} s ({r['duration'] / r['bound']:.2f}x bound), quadlab flight "
-            f"{q['flight_time']:.2f} s ({r['flight_over_bound']:.2f}x bound, {r['speedup']:.2f}x "
-            f"faster), clearance {q['min_clearance']:.3f} m | RotorPy: clearance "
+            f"{r['map']}: report's settings {b['status']} in {b['flight_time']:.2f} s "
+            f"({b['min_clearance']:.3f} m), safe at {b['safe_margin']:.2f} m in "
+            f"{b['safe_flight_time']:.2f} s | {r['kind']} {r['duration']:.2f} s "
+            f"({r['duration'] / r['bound']:.2f}x bound), quadlab flight {q['flight_time']:.2f} s "
+            f"({r['flight_over_bound']:.2f}x bound, {r['speedup']:.2f}x faster, "
+            f"{r['speedup_over_safe']:.2f}x the safe baseline), clearance "
+            f"{q['min_clearance']:.3f} m | RotorPy: clearance "
             f"{rp['min_clearance']:.3f} m, inside bounds {rp['inside_bounds']}, flight "
             f"{rp['flight_time']:.2f} s | generated in {r['generation_time']:.1f} s",
             flush=True,

@@ -10,9 +10,16 @@ from quadlab.control.tracking import (
     rotorpy_default_controller,
     tracking_controllers,
 )
-from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
+from quadlab.experiments.pipeline import (
+    AGGRESSIVE_LIMITS,
+    BOUND_RATIO,
+    HEADROOM_WINDOWS,
+    make_trajectory,
+)
 from quadlab.maps import load_world
+from quadlab.trajopt import TrajoptError
 from quadlab.trajopt.limits import check_limits
+from quadlab.trajopt.phase_plane import phase_plane_bound
 
 
 @pytest.fixture(scope="module")
@@ -97,16 +104,30 @@ def test_trackable_candidates_on_a_lab_leg():
     again = simulate(res.trajectory, w).summary()
     assert again["flight_time"] == pytest.approx(s["tracking_flights"]["report"]["flight_time"])
     assert check_limits(res.trajectory, AGGRESSIVE_LIMITS).ok
+    bound = phase_plane_bound(res.trajectory, AGGRESSIVE_LIMITS.thrust_accel)
+    assert s["time_optimal_bound"] == pytest.approx(bound)
+    assert s["flight_over_bound"] == pytest.approx(again["flight_time"] / bound)
+    assert 1.0 < s["flight_over_bound"] <= BOUND_RATIO  # within the bar preferred
+    assert s["headroom"] in HEADROOM_WINDOWS
 
 
-# quadlab's flight time (s) each map must beat: on test_maze and leg 2 the targets
-# (13.2 s / 2.5; the report's settings, 4.29 s, / 2.5); on legs 1 and 3, which miss the
-# issue's 2.30 s and 2.71 s, the figures measured when this was written plus 5 %
+def test_bound_ratio_below_one_is_refused():
+    w = load_world("lab_maze_1")
+    with pytest.raises(TrajoptError, match="bound_ratio must be >= 1"):
+        make_trajectory(
+            w, "min-snap", optimize_time=True, trackable_by=("report",), bound_ratio=0.9
+        )
+
+
+# quadlab's flight time (s) each map must beat, the targets: 13.2 s / 2.5 on
+# test_maze, the report's settings / 2.5 on the lab legs (5.758, 4.286 and 6.776 s flown by
+# the report's controller; trackable_report measures them). Measured: 4.40, 2.294, 1.44,
+# 2.65 s.
 FLIGHT_TIME_BOUND = {
     "test_maze": 5.3,
-    "maze_2022_1": 2.46,
-    "maze_2022_2": 1.714,
-    "maze_2022_3": 2.92,
+    "maze_2022_1": 5.758 / 2.5,
+    "maze_2022_2": 4.286 / 2.5,
+    "maze_2022_3": 6.776 / 2.5,
 }
 
 
@@ -131,3 +152,6 @@ def test_trackable_trajectories_fly_safely_in_rotorpy_with_its_own_controller(sh
     ours = simulate(res.trajectory, w).summary()
     assert ours["success"] and ours["min_clearance"] >= 0.25
     assert ours["flight_time"] <= FLIGHT_TIME_BOUND[name]
+    # the 1.5x: flight time over the time-optimal bound along the same path
+    bound = phase_plane_bound(res.trajectory, AGGRESSIVE_LIMITS.thrust_accel)
+    assert ours["flight_time"] / bound <= 1.5

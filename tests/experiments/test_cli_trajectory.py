@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from quadlab.experiments.cli import main
 from quadlab.trajopt.exports import read_crazyflie, read_csv
 
@@ -26,6 +27,9 @@ def test_trajectory_min_snap_exports(tmp_path, capsys):
     assert rc == 0
     s = json.loads(capsys.readouterr().out)
     assert {"duration", "segments", "generation_time", "peak_speed", "min_clearance"} <= s.keys()
+    # the smooth kinds report the time-optimal bound along their path (measured 2.2x at 1 m/s)
+    assert 1.5 < s["duration_over_bound"] < 4.0
+    assert s["duration_over_bound"] == pytest.approx(s["duration"] / s["time_optimal_bound"])
     table = read_csv(csv)
     assert table[-1, 0] >= s["duration"] and len(table) >= 100 * s["duration"]
     assert read_crazyflie(cf).num_segments == s["segments"]
@@ -35,6 +39,9 @@ def test_trajectory_constant_velocity_text(tmp_path, capsys):
     assert main(["trajectory", "lab_maze_2", "--csv", str(tmp_path / "t.csv")]) == 0
     out = capsys.readouterr().out
     assert out.startswith("constant-velocity via astar") and "keeps the 0.25 m margin" in out
+    main(["trajectory", "lab_maze_2", "--csv", str(tmp_path / "t.csv"), "--json"])
+    # a polyline would have to stop at every corner: no bound is claimed for it
+    assert "time_optimal_bound" not in json.loads(capsys.readouterr().out)
 
 
 def test_trajectory_too_long_for_crazyflie_exits_2(tmp_path, capsys):
@@ -57,3 +64,10 @@ def test_trajectory_bad_speed_exits_2(tmp_path, capsys):
         main(["trajectory", "lab_maze_1", "--speed", "-1", "--csv", str(tmp_path / "t.csv")]) == 2
     )
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_trajectory_bad_bound_ratio_exits_2(tmp_path, capsys):
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    assert main([*args, "--bound-ratio", "0.8", "--csv", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "expected a number >= 1 or 'none', got '0.8'" in err and "\n" not in err

@@ -10,7 +10,6 @@ import pytest
 @pytest.mark.slow
 def test_trackable_report_row(tmp_path, capsys):
     pytest.importorskip("rotorpy")
-    pytest.importorskip("toppra")
     from quadlab.experiments.trackable_report import main
 
     out = tmp_path / "rows.json"
