@@ -35,6 +35,9 @@ def _fly(args: argparse.Namespace) -> int:
         "kind": res.kind,
         "planner": res.plan.method,
     }
+    bound = res.summary().get("time_optimal_bound")  # the smooth kinds only
+    if bound is not None:
+        out.update(time_optimal_bound=bound, flight_over_bound=log.flight_time / bound)
     if args.plot:
         import matplotlib
 
@@ -54,5 +57,6 @@ def _fly(args: argparse.Namespace) -> int:
         print(
             f"{world.name} {res.kind} via {res.plan.method}: {log.status}, flight time {log.flight_time:.2f} s, "
             f"min clearance {log.min_clearance:.3f} m, max tracking error {out['max_tracking_error']:.3f} m"
+            + (f", {out['flight_over_bound']:.2f}x the time-optimal bound" if bound else "")
         )
     return 0 if out["success"] else 1
