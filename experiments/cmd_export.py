@@ -19,6 +19,7 @@ from pathlib import Path
 from quadlab.experiments.cmd_plan import (
     add_planner_options,
     add_trajectory_options,
+    trackable_names,
     trajectory_from_args,
 )
 from quadlab.experiments.combos import TRAJECTORIES
@@ -100,6 +101,8 @@ def _export(args: argparse.Namespace) -> int:
             "resolution": args.resolution,
             "seed": args.seed,
             "time_limit": args.time_limit,
+            "trackable_by": list(trackable_names(args.trackable_by, optimized)),
+            "bound_ratio": args.bound_ratio,
         },
         "margins": {
             "flown_margin": args.margin,

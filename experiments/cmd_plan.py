@@ -59,6 +59,16 @@ def _ratio(text: str) -> float | None:
     return value
 
 
+def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
+    """Controllers for ``--trackable-by``: both by default with ``--optimize-time`` (the
+    trajectories the lab flies are checked by flying them), none for 'none'."""
+    if option is None:
+        return ("report", "rotorpy") if optimize_time else ()
+    if option.strip().lower() == "none":
+        return ()
+    return tuple(n.strip() for n in option.split(",") if n.strip())
+
+
 def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:
     """Options of the commands that build a trajectory (trajectory, fly)."""
     from quadlab.experiments.pipeline import BOUND_RATIO, KINDS
@@ -70,23 +80,24 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
             action="store_true",
             help="min-snap: collision-safe, time-optimised, scaled to the Crazyflie's limits",
         )
-        p.add_argument(
-            "--trackable-by",
-            default="",
-            metavar="NAMES",
-            help="with --optimize-time: comma-separated controllers (report, rotorpy) whose "
-            "simulated flights must keep the margin; tries min snap and min jerk with and "
-            "without a wide berth, slows each where they do not, keeps the one the first "
-            "controller flies fastest",
-        )
-        p.add_argument(
-            "--bound-ratio",
-            type=_ratio,
-            default=BOUND_RATIO,
-            metavar="R",
-            help="with --trackable-by: prefer candidates flown within R times the "
-            "time-optimal bound along their path (default 1.5; 'none': the fastest wins)",
-        )
+    p.add_argument(
+        "--trackable-by",
+        default=None,
+        metavar="NAMES",
+        help="with --optimize-time: comma-separated controllers (report, rotorpy) whose "
+        "simulated flights must keep the margin (default: both; 'none': the optimised "
+        "trajectory without flights); tries min snap and min jerk, with and without a wide "
+        "berth and headroom, slows each where a flight comes too close, keeps the one the "
+        "first controller flies fastest",
+    )
+    p.add_argument(
+        "--bound-ratio",
+        type=_ratio,
+        default=BOUND_RATIO,
+        metavar="R",
+        help="with --trackable-by: prefer candidates flown within R times the "
+        "time-optimal bound along their path (default 1.5; 'none': the fastest wins)",
+    )
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
 
 
@@ -97,14 +108,15 @@ def trajectory_from_args(
     from quadlab.experiments.pipeline import BOUND_RATIO, make_trajectory
 
     world = load_world(args.map)
+    optimize = args.optimize_time if optimize_time is None else optimize_time
     res = make_trajectory(
         world,
         kind or args.kind,
         method=args.method,
         speed=args.speed,
         margin=args.margin,
-        optimize_time=args.optimize_time if optimize_time is None else optimize_time,
-        trackable_by=tuple(n for n in getattr(args, "trackable_by", "").split(",") if n),
+        optimize_time=optimize,
+        trackable_by=trackable_names(args.trackable_by, optimize),
         bound_ratio=getattr(args, "bound_ratio", BOUND_RATIO),
         **plan_options(args),
     )

@@ -37,6 +37,12 @@ def _trajectory(args: argparse.Namespace) -> int:
         print(
             f"{s['kind']} via {s['planner']}: {s['duration']:.2f} s, {s['segments']} segments, "
             f"peak {s['peak_speed']:.2f} m/s, min clearance {s['min_clearance']:.3f} m ({ok} the "
-            f"{s['margin']:g} m margin) -> {args.csv}"
+            f"{s['margin']:g} m margin)"
+            + "".join(
+                f"; {n} flies it in {f['flight_time']:.2f} s keeping {f['min_clearance']:.3f} m"
+                for n, f in s.get("tracking_flights", {}).items()
+            )
+            + (f", {s['flight_over_bound']:.2f}x the bound" if "flight_over_bound" in s else "")
+            + f" -> {args.csv}"
         )
     return 0

@@ -71,3 +71,13 @@ def test_trajectory_bad_bound_ratio_exits_2(tmp_path, capsys):
     assert main([*args, "--bound-ratio", "0.8", "--csv", str(tmp_path / "t.csv")]) == 2
     err = capsys.readouterr().err.strip()
     assert "expected a number >= 1 or 'none', got '0.8'" in err and "\n" not in err
+
+
+def test_optimize_time_is_trackable_by_both_controllers_unless_told(tmp_path, capsys):
+    """The issue's command line gives the trajectories both controllers were flown on."""
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
+    assert main([*args, "--csv", str(tmp_path / "t.csv")]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["kind"].endswith("-trackable") and set(s["tracking_flights"]) == {"report", "rotorpy"}
+    assert main([*args, "--csv", str(tmp_path / "t.csv"), "--trackable-by", "none"]) == 0
+    assert json.loads(capsys.readouterr().out)["kind"] == "min-snap-optimized"

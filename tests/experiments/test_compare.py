@@ -84,6 +84,10 @@ def test_export_writes_everything(tmp_path, capsys):
     )
     doc = json.loads((out / "export.json").read_text())
     assert {"settings", "margins", "limits", "software", "simulation", "crazyflie"} <= doc.keys()
+    # what the lab flies was flown first by both controllers (the default for optimised ones)
+    assert doc["settings"]["trackable_by"] == ["report", "rotorpy"]
+    flights = doc["trajectory"]["tracking_flights"]
+    assert all(f["min_clearance"] >= 0.25 for f in flights.values())
     assert (
         doc["software"]["numpy"]
         and doc["simulation"]["success"]
