@@ -9,6 +9,7 @@ Everything is closed form and vectorised over points/segments and boxes; no samp
 from __future__ import annotations
 
 import numpy as np
+from quadlab.maps._clearance_kernel import points_clearance_kernel
 from quadlab.maps.errors import CollisionError
 
 _CHUNK = 1_000_000  # pairs (point or segment x box) evaluated at once, bounds memory
@@ -42,15 +43,7 @@ def points_clearance(points: np.ndarray, boxes: np.ndarray) -> np.ndarray | floa
     """
     single = np.ndim(points) == 1
     p = _as_points(points, "points")
-    out = np.full(len(p), np.inf)
-    if len(boxes):
-        lo, hi = boxes[:, 0::2], boxes[:, 1::2]
-        step = max(1, _CHUNK // len(boxes))
-        for s in range(0, len(p), step):
-            q = np.maximum(lo[None] - p[s : s + step, None], p[s : s + step, None] - hi[None])
-            outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
-            inside = np.minimum(q.max(axis=-1), 0.0)
-            out[s : s + step] = (outside + inside).min(axis=1)
+    out = points_clearance_kernel(np.ascontiguousarray(p), np.ascontiguousarray(boxes, float))
     return float(out[0]) if single else out
 
 

@@ -67,7 +67,7 @@ def solve(q: OmplQuery) -> OmplOutcome:
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
-    from quadlab.planners._clearance_kernel import point_clearance
+    from quadlab.maps._clearance_kernel import point_clearance
 
     ou.setLogLevel(ou.LOG_NONE)
     if q.seed is not None:

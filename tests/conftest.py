@@ -12,6 +12,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# no per-example deadline: the machines are shared and noisy, and an example that first
+# calls a numba kernel includes its compilation (hypothesis would call that flaky)
+settings.register_profile("quadlab", deadline=None)
+settings.load_profile("quadlab")
 
 _ROOT = Path(__file__).resolve().parents[1]
 SHARED_MAPS = Path(os.environ.get("QUADLAB_SHARED_MAPS", _ROOT.parent / "shared" / "maps"))

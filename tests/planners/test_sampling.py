@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from quadlab.maps import load_world, world_from_dict
+from quadlab.maps._clearance_kernel import point_clearance
 from quadlab.maps.clearance import points_clearance
 from quadlab.planners import OMPL_PLANNERS, NoPathError, PlanningError, plan, sampling_plan
-from quadlab.planners._clearance_kernel import point_clearance
 
 
 @pytest.mark.parametrize("method", list(OMPL_PLANNERS))

@@ -1,7 +1,7 @@
-"""Scalar exact point clearance for per-state callbacks (OMPL validity), compiled with numba.
-
-Same definition as :func:`quadlab.maps.clearance.points_clearance`, specialised to one
-point so a C++ planner's callback costs about a microsecond; tests cross-check the two.
+"""Exact point clearance to boxes, compiled with numba: one point (for per-state callbacks
+such as OMPL's validity check, about a microsecond) and many points (what
+:func:`quadlab.maps.clearance.points_clearance` computes, without its (N, K, 3)
+temporaries). Tests cross-check them against the closed form in numpy.
 """
 
 from __future__ import annotations
@@ -25,3 +25,12 @@ def point_clearance(x: float, y: float, z: float, boxes: np.ndarray) -> float:
         if d < best:
             best = d
     return best
+
+
+@njit(cache=True)
+def points_clearance_kernel(p: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(N,) signed distances (m) from the (N, 3) points to the nearest of the (K, 6) boxes."""
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        out[i] = point_clearance(p[i, 0], p[i, 1], p[i, 2], boxes)
+    return out
