@@ -223,7 +223,7 @@ def se3_control(s, ref, c):
     return cmd, u1, m
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def simulate_loop(s0, refs, c, p, winds, noise, latency, dt, substeps, vmax):
     """Fly the reference rows refs (N, 17), one per control period of dt * substeps.
 

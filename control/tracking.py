@@ -16,6 +16,8 @@ the margin by the sampling rule and against the limits.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,39 +109,45 @@ def retime_until_tracked(
     speed = np.ones_like(grid)
     traj = trajectory
 
-    def fly_all(traj: PiecewisePolynomial) -> dict:
-        # contact radius 0: the whole flight is seen, not just its first contact
-        return {
-            n: simulate(traj, world, controller=c, robot_radius=0.0) for n, c in controllers.items()
-        }
+    # the controllers' flights of a round run side by side (the simulation loop releases the
+    # GIL); contact radius 0: the whole flight is seen, not just its first contact
+    pool = ThreadPoolExecutor(max_workers=min(len(controllers), os.cpu_count() or 1))
 
-    for rounds in range(max_rounds + 1):
-        logs = fly_all(traj)
-        t_new = retime_map(grid, speed)
-        cap = np.zeros(grid.shape, dtype=bool)
-        for log in logs.values():
-            clr = np.asarray(world.clearance(log.positions))
-            bad = (clr < margin) | ~np.asarray(world.contains(log.positions))
-            for t_close in log.t[bad]:
-                tau = np.interp(t_close, t_new, grid)
-                cap |= (grid >= tau - lookback) & (grid <= tau + 0.05)
-            if log.status != "completed":  # lost control: slow everything up to then
-                cap |= grid <= np.interp(log.t[-1], t_new, grid) + 0.05
-        if not cap.any():
-            break
-        if rounds == max_rounds or (max_duration is not None and traj.duration > max_duration):
-            worst = {n: round(float(g.min_clearance), 3) for n, g in logs.items()}
-            raise ControlError(
-                f"no retiming in {rounds} rounds lets every controller keep {margin:g} m inside "
-                f"the bounds (flown clearance {worst}, {traj.duration:.2f} s)"
-            )
-        speed[cap] *= shrink
-        traj = retime(trajectory, grid, speed, knot_spacing)
-        if limits is not None and not check_limits(traj, limits).ok:
-            # a transition between speeds broke a limit: slow it all to the limits (the
-            # next round flies what is returned)
-            traj, factor = scale_to_limits(traj, limits)
-            speed /= factor
+    def fly_all(traj: PiecewisePolynomial) -> dict:
+        futures = {
+            n: pool.submit(simulate, traj, world, controller=c, robot_radius=0.0)
+            for n, c in controllers.items()
+        }
+        return {n: f.result() for n, f in futures.items()}
+
+    with pool:
+        for rounds in range(max_rounds + 1):
+            logs = fly_all(traj)
+            t_new = retime_map(grid, speed)
+            cap = np.zeros(grid.shape, dtype=bool)
+            for log in logs.values():
+                clr = np.asarray(world.clearance(log.positions))
+                bad = (clr < margin) | ~np.asarray(world.contains(log.positions))
+                tau = np.interp(log.t[bad], t_new, grid)[None, :]
+                near = (grid[:, None] >= tau - lookback) & (grid[:, None] <= tau + 0.05)
+                cap |= near.any(axis=1)
+                if log.status != "completed":  # lost control: slow everything up to then
+                    cap |= grid <= np.interp(log.t[-1], t_new, grid) + 0.05
+            if not cap.any():
+                break
+            if rounds == max_rounds or (max_duration is not None and traj.duration > max_duration):
+                worst = {n: round(float(g.min_clearance), 3) for n, g in logs.items()}
+                raise ControlError(
+                    f"no retiming in {rounds} rounds lets every controller keep {margin:g} m inside "
+                    f"the bounds (flown clearance {worst}, {traj.duration:.2f} s)"
+                )
+            speed[cap] *= shrink
+            traj = retime(trajectory, grid, speed, knot_spacing)
+            if limits is not None and not check_limits(traj, limits).ok:
+                # a transition between speeds broke a limit: slow it all to the limits (the
+                # next round flies what is returned)
+                traj, factor = scale_to_limits(traj, limits)
+                speed /= factor
     check = verify_trajectory(world, traj, margin)
     if not check.ok:
         raise ControlError(

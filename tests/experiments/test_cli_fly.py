@@ -46,7 +46,8 @@ def test_a_failed_flight_exits_1_with_strict_json(capsys):
 
 
 def test_an_optimised_flight_reports_its_ratio_to_the_bound(capsys):
-    assert main(["fly", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]) == 0
+    args = ["fly", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
+    assert main([*args, "--trackable-by", "none"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["flight_over_bound"] == pytest.approx(out["flight_time"] / out["time_optimal_bound"])
     assert 1.0 < out["flight_over_bound"] < 2.0  # measured 1.45 (1.79 s over 1.24 s)
