@@ -10,12 +10,8 @@ from quadlab.control.tracking import (
     rotorpy_default_controller,
     tracking_controllers,
 )
-from quadlab.experiments.pipeline import (
-    AGGRESSIVE_LIMITS,
-    BOUND_RATIO,
-    HEADROOM_WINDOWS,
-    make_trajectory,
-)
+from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, BOUND_RATIO, make_trajectory
+from quadlab.experiments.trackable import HEADROOM_WINDOWS
 from quadlab.maps import load_world
 from quadlab.trajopt import TrajoptError
 from quadlab.trajopt.limits import check_limits
