@@ -33,8 +33,9 @@ BOUND_RATIO = 1.5
 thrust ball, ``trajopt.phase_plane``). Of the trackable candidates
 (``experiments.trackable``), those flown within it are preferred to any flown beyond it,
 however soon: a trajectory that needs its tracking retime to slow it far below its path's
-limits depends most on the simulated controllers' quirks (on test_maze the soonest flight, 4.36 s, is 1.52x its bound after a 34 % tracking
-slowdown; the one chosen flies 4.40 s, 1.42x, after 19 %)."""
+limits depends most on the simulated controllers' quirks (on test_maze the soonest
+flight, 4.36 s, is 1.52x its bound after a 34 % tracking slowdown; the one chosen flies
+4.40 s, 1.42x, after 19 %)."""
 
 
 @dataclass(frozen=True)
@@ -99,10 +100,11 @@ def make_trajectory(
         optimize_time: min-snap only: collision-safe, time-optimised and scaled to ``limits``.
         limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS).
         trackable_by: ``optimize_time`` only: controller names ("report", "rotorpy") whose
-            simulated flights must keep ``margin``; each of ``experiments.trackable``'s candidates is
-            slowed where they do not (``control.tracking.retime_until_tracked``), and the
-            one the first named controller flies to the goal soonest is returned (kind
-            "min-snap-trackable" or "min-jerk-trackable"; its summary names the settings).
+            simulated flights must keep ``margin``; each of ``experiments.trackable``'s
+            candidates is slowed where they do not (``control.tracking.retime_until_tracked``),
+            and the one the first named controller flies to the goal soonest is returned
+            (kind "min-snap-trackable" or "min-jerk-trackable"; its summary names the
+            settings).
         bound_ratio: ``trackable_by`` only: candidates the first controller flies within this
             many times their path's time-optimal bound are preferred (see BOUND_RATIO);
             None: the soonest flight wins outright.

@@ -1,7 +1,7 @@
 """Exact point clearance to boxes, compiled with numba: one point (for per-state callbacks
-such as OMPL's validity check, about a microsecond) and many points (what
-:func:`quadlab.maps.clearance.points_clearance` computes, without its (N, K, 3)
-temporaries). Tests cross-check them against the closed form in numpy.
+such as OMPL's validity check, about a microsecond) and many points (the body of
+:func:`quadlab.maps.clearance.points_clearance`). Tests check them against the definition
+(brute force), fcl's distances and the numpy closed form for segments at zero length.
 """
 
 from __future__ import annotations

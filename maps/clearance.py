@@ -12,7 +12,7 @@ import numpy as np
 from quadlab.maps._clearance_kernel import points_clearance_kernel
 from quadlab.maps.errors import CollisionError
 
-_CHUNK = 1_000_000  # pairs (point or segment x box) evaluated at once, bounds memory
+_CHUNK = 1_000_000  # segment x box pairs evaluated at once, bounds memory
 
 
 def _as_points(p: np.ndarray, name: str) -> np.ndarray:

@@ -1,8 +1,9 @@
-"""Collision-safe, dynamically feasible minimum snap (or jerk): waypoint insertion, optimised times,
-uniform time scaling to the limits, and a final check by the collision layer's rule.
+"""Collision-safe, dynamically feasible minimum snap (or jerk): waypoint insertion, optimised
+times, uniform time scaling to the limits, and a final check by the collision layer's rule.
 
-The smooth polynomial cuts corners (and may bulge out of the world's bounds). Where a segment
-comes closer than the margin or leaves the bounds, a waypoint is inserted at the midpoint of that straight path segment (which keeps the margin,
+The smooth polynomial cuts corners (and may bulge out of the world's bounds). Where a
+segment comes closer than the margin or leaves the bounds, a waypoint is inserted at the
+midpoint of that straight path segment (which keeps the margin,
 since the planner's path does), and the trajectory is solved again (Richter, Bry & Roy,
 2013), until the sampling rule passes. Segment times follow the chosen allocation; a uniform
 time scaling then makes every dynamic limit hold (the geometry, and so the clearance, does

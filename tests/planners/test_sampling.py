@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from quadlab.maps import load_world, world_from_dict
 from quadlab.maps._clearance_kernel import point_clearance
-from quadlab.maps.clearance import points_clearance
 from quadlab.planners import OMPL_PLANNERS, NoPathError, PlanningError, plan, sampling_plan
 
 
@@ -67,6 +66,8 @@ def test_validity_kernel_matches_exact_clearance():
     w = load_world("lab_maze_1")
     rng = np.random.default_rng(3)
     pts = w.lower + rng.random((500, 3)) * w.size
-    exact = points_clearance(pts, w.obstacles)
+    # points_clearance runs the same kernel; the segment closed form (numpy) at zero length
+    # is an independent reference
+    exact = w.segment_clearance(pts, pts)
     fast = np.array([point_clearance(*p, w.obstacles) for p in pts])
     np.testing.assert_allclose(fast, exact, atol=1e-12)
