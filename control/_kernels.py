@@ -179,8 +179,9 @@ def allocate_direct(u1, moment, p):
 
 
 @njit(cache=True)
-def se3_control(s, ref, c):
-    """The report's geometric controller (eqs. 1-17) -> (rotor-speed commands, u1, moment)."""
+def se3_outer(s, ref, c):
+    """The position loop of the report's controller (eqs. 1-9 and the flatness feedforward)
+    -> (u1 N, desired rotation R_des (3, 3), desired body rate w_des (3,) rad/s)."""
     p = c[14:]
     mass, g = p[0], p[1]
     r = quat_to_rot(s[6:10])
@@ -202,8 +203,6 @@ def se3_control(s, ref, c):
     rd[:, 0] = b1d
     rd[:, 1] = b2d
     rd[:, 2] = b3d
-    em = 0.5 * (rd.T @ r - r.T @ rd)
-    er = np.array([em[2, 1], em[0, 2], em[1, 0]])
     wdes = np.zeros(3)
     if c[12] != 0.0 and u1 > 1e-6:
         j = ref[9:12]
@@ -212,6 +211,17 @@ def se3_control(s, ref, c):
         wdes[0] = -(hw[0] * b2d[0] + hw[1] * b2d[1] + hw[2] * b2d[2])
         wdes[1] = hw[0] * b1d[0] + hw[1] * b1d[1] + hw[2] * b1d[2]
     wdes[2] = ref[16] * b3d[2]
+    return u1, rd, wdes
+
+
+@njit(cache=True)
+def se3_control(s, ref, c):
+    """The report's geometric controller (eqs. 1-17) -> (rotor-speed commands, u1, moment)."""
+    p = c[14:]
+    u1, rd, wdes = se3_outer(s, ref, c)
+    r = quat_to_rot(s[6:10])
+    em = 0.5 * (rd.T @ r - r.T @ rd)
+    er = np.array([em[2, 1], em[0, 2], em[1, 0]])
     w = s[10:13]
     inertia = np.array([p[2], p[3], p[4]])
     m = np.empty(3)
@@ -221,6 +231,49 @@ def se3_control(s, ref, c):
         m[a] = inertia[a] * (-c[6 + a] * er[a] - c[9 + a] * (w[a] - wdes[a])) + gyro[a]
     cmd = allocate(u1, m, p) if c[13] == 0.0 else allocate_direct(u1, m, p)
     return cmd, u1, m
+
+
+@njit(cache=True)
+def measured(states, k, latency, noise):
+    """The state a controller sees at period k: states[k - latency] (held at states[0]
+    before) plus noise (13,) on (x, v, q, w), quaternion renormalised."""
+    meas = states[max(k - latency, 0)].copy()
+    for i in range(13):
+        meas[i] += noise[i]
+    qn = np.sqrt(meas[6] ** 2 + meas[7] ** 2 + meas[8] ** 2 + meas[9] ** 2)
+    for i in range(6, 10):
+        meas[i] /= qn
+    return meas
+
+
+@njit(cache=True, inline="always")
+def _status(s, vmax):
+    for i in range(17):
+        if not np.isfinite(s[i]):
+            return STATUS_DIVERGED
+    r22 = 1 - 2 * (s[6] ** 2 + s[7] ** 2)
+    speed = np.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2)
+    if r22 < 0.0 or speed > vmax:
+        return STATUS_DIVERGED
+    return STATUS_COMPLETED
+
+
+@njit(cache=True)
+def plant_step(s, thrusts, p, wind, dt, substeps, vmax):
+    """Advance the plant by substeps RK4 steps of dt with per-rotor thrust commands (4,) N
+    (quadlab's rotor order; the motors reach ``sqrt(thrust / k_thrust)`` through their lag).
+
+    Returns:
+        (new state (17,), status code: STATUS_DIVERGED when the state is not finite, the
+        vehicle is upside down or faster than vmax m/s).
+    """
+    cmd = np.empty(4)
+    for i in range(4):
+        f = max(thrusts[i], 0.0)
+        cmd[i] = min(max(np.sqrt(f / p[5]), p[8]), p[9])
+    for _ in range(substeps):
+        s = rk4_step(s, cmd, p, wind, dt)
+    return s, _status(s, vmax)
 
 
 @njit(cache=True, nogil=True)
@@ -245,12 +298,7 @@ def simulate_loop(s0, refs, c, p, winds, noise, latency, dt, substeps, vmax):
     status = STATUS_COMPLETED
     done = n
     for k in range(n):
-        meas = states[max(k - latency, 0)].copy()
-        for i in range(13):
-            meas[i] += noise[k, i]
-        qn = np.sqrt(meas[6] ** 2 + meas[7] ** 2 + meas[8] ** 2 + meas[9] ** 2)
-        for i in range(6, 10):
-            meas[i] /= qn
+        meas = measured(states, k, latency, noise[k])
         cmd, _, _ = se3_control(meas, refs[k], c)
         for i in range(4):
             cmd[i] = min(max(cmd[i], p[8]), p[9])
@@ -258,13 +306,7 @@ def simulate_loop(s0, refs, c, p, winds, noise, latency, dt, substeps, vmax):
         for _ in range(substeps):
             s = rk4_step(s, cmd, p, winds[k], dt)
         states[k + 1] = s
-        finite = True
-        for i in range(17):
-            if not np.isfinite(s[i]):
-                finite = False
-        r22 = 1 - 2 * (s[6] ** 2 + s[7] ** 2)
-        speed = np.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2)
-        if not finite or r22 < 0.0 or speed > vmax:
+        if _status(s, vmax) == STATUS_DIVERGED:
             status = STATUS_DIVERGED
             done = k + 1
             break

@@ -12,6 +12,10 @@ from quadlab.control.simulator import FlightLog, simulate
 
 def _run(job: dict[str, Any]) -> FlightLog:
     job = dict(job)
+    if "setup" in job:  # one of the lab's loops (control.loops)
+        from quadlab.control.loops import fly
+
+        return fly(job.pop("trajectory"), job.pop("world", None), job.pop("setup"), **job)
     return simulate(job.pop("trajectory"), job.pop("world", None), **job)
 
 
@@ -19,7 +23,8 @@ def simulate_batch(jobs: Sequence[dict[str, Any]], processes: int = 1) -> list[F
     """Fly every job (a dict of ``simulate`` arguments with ``trajectory`` and ``world``).
 
     Args:
-        jobs: the flights.
+        jobs: the flights; a job with a ``setup`` (``control.loops.FlightSetup``) is flown
+            in that loop by ``loops.fly`` (its other keys are ``fly``'s arguments).
         processes: worker processes (1: in this process). Results keep the jobs' order and
             are identical either way (every random draw is seeded per job).
     """

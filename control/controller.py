@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from quadlab.control import _kernels as K
 from quadlab.control.errors import ControlError
-from quadlab.control.gains import Gains, report_gains
+from quadlab.control.gains import Gains, report_gains, rotorpy_gains
 from quadlab.control.state import State
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 from quadlab.trajopt import FlatOutputs
@@ -92,3 +92,11 @@ class SE3Controller:
         state.check()
         cmd, u1, m = K.se3_control(state.pack(), flat_row(flat), self._c)
         return ControlCommand(cmd, float(u1), m)
+
+
+def rotorpy_default_controller(vehicle: VehicleParams = CRAZYFLIE) -> SE3Controller:
+    """RotorPy's SE3Control law with its default gains (no angular-rate feedforward, the
+    mixer's plain inverse) as a quadlab controller: in quadlab's simulator it flies like
+    RotorPy's controller in RotorPy's simulator (same positions to 1e-6 m, rotor saturation
+    included; tested)."""
+    return SE3Controller(vehicle, rotorpy_gains(), angular_feedforward=False, allocation="direct")

@@ -167,3 +167,43 @@ def fly_in_rotorpy(
     return env.run(
         t_final=tf, use_mocap=False, terminate=False, plot=False, animate_bool=False, verbose=False
     )
+
+
+class RotorPyPlant:
+    """RotorPy's Multirotor dynamics (its own integrator, motor lag and aerodynamics) as the
+    plant of a firmware loop (``control.loops.fly(..., plant=RotorPyPlant(vehicle))``): an
+    independent simulator of the same vehicle under the firmware's code.
+
+    Args:
+        vehicle: the true vehicle (handed to RotorPy as ``quad_params``).
+        runaway_speed: m/s above which the flight counts as lost.
+    """
+
+    def __init__(self, vehicle: VehicleParams, runaway_speed: float = 30.0) -> None:
+        from rotorpy.vehicles.multirotor import Multirotor
+
+        self.vehicle = vehicle
+        self.runaway_speed = runaway_speed
+        init = state_to_dict(State.hover(np.zeros(3), vehicle.hover_rotor_speed))
+        self._quad = Multirotor(
+            rotorpy_params(vehicle),
+            initial_state=init,
+            control_abstraction="cmd_motor_speeds",
+            aero=vehicle.drag,
+        )
+
+    def step(
+        self, s: np.ndarray, thrusts: np.ndarray, wind: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, bool]:
+        """One RotorPy step of dt (s) with per-rotor thrust commands (4,) N."""
+        speeds = np.sqrt(np.maximum(np.asarray(thrusts, float), 0.0) / self.vehicle.k_thrust)
+        state = state_to_dict(State.unpack(s), wind)
+        new = self._quad.step(state, {"cmd_motor_speeds": speeds}, dt)
+        out = State(*(np.asarray(new[k], float) for k in ("x", "v", "q", "w", "rotor_speeds")))
+        packed = out.pack()
+        lost = (
+            not np.all(np.isfinite(packed))
+            or np.linalg.norm(out.v) > self.runaway_speed
+            or 1 - 2 * (out.q[0] ** 2 + out.q[1] ** 2) < 0.0
+        )
+        return packed, bool(lost)

@@ -245,9 +245,50 @@ def simulate(
         substeps,
         RUNAWAY_SPEED,
     )
-    t = times[: done + 1]
-    refs = refs[: done + 1]
-    status = "diverged" if code == K.STATUS_DIVERGED else "completed"
+    return finish_flight(
+        trajectory,
+        world,
+        times[: done + 1],
+        states,
+        cmds,
+        refs[: done + 1],
+        code == K.STATUS_DIVERGED,
+        robot_radius,
+        tf,
+        t0,
+        {
+            "physics_rate": physics_rate,
+            "control_rate": control_rate,
+            "robot_radius": robot_radius,
+            "disturbances": dist,
+            "vehicle": vehicle.name,
+        },
+    )
+
+
+def finish_flight(
+    trajectory: Any,
+    world: World | None,
+    t: np.ndarray,
+    states: np.ndarray,
+    cmds: np.ndarray,
+    refs: np.ndarray,
+    diverged: bool,
+    robot_radius: float,
+    t_final: float,
+    wall_start: float,
+    info: dict[str, Any],
+) -> FlightLog:
+    """The FlightLog of a flown loop (any loop: direct, offboard, onboard): contact against
+    ``world`` at ``robot_radius`` (log cut after the first), status and flight time.
+
+    Args:
+        t: (N,) times, s; states: (N, 17); cmds: (N - 1, 4) rotor-speed commands, rad/s;
+        refs: (N, 17) reference rows; diverged: the loop lost control at its end;
+        t_final: the simulated horizon, s (the goal is the reference there);
+        wall_start: ``time.perf_counter()`` when the flight began.
+    """
+    status = "diverged" if diverged else "completed"
     min_clear, contact, collision_time = float("inf"), None, None
     if world is not None:
         min_clear, contact = _first_contact(world, states[:, 0:3], robot_radius)
@@ -260,7 +301,7 @@ def simulate(
     # point is not the goal)
     ftime = float("nan")
     if status == "completed":
-        goal = reference_rows(trajectory, np.array([tf]))[0, 0:3]
+        goal = reference_rows(trajectory, np.array([t_final]))[0, 0:3]
         ftime = time_at_goal(t, states[:, 0:3], goal)
     reached = status == "completed" and not np.isnan(ftime)
     if status == "completed" and not reached:
@@ -275,12 +316,6 @@ def simulate(
         ftime,
         min_clear,
         collision_time,
-        time.perf_counter() - t0,
-        {
-            "physics_rate": physics_rate,
-            "control_rate": control_rate,
-            "robot_radius": robot_radius,
-            "disturbances": dist,
-            "vehicle": vehicle.name,
-        },
+        time.perf_counter() - wall_start,
+        info,
     )

@@ -2,6 +2,10 @@
 closer to an obstacle than the margin or leaves the world's bounds, until every given
 controller keeps the margin inside the bounds.
 
+The flights may be in any of the lab's loops (``control.loops``: the direct loop's
+controllers run side by side in threads, the compiled loop releases the GIL; the firmware
+loops run one after another).
+
 A geometric controller without angular-rate feedforward (RotorPy's SE3Control) lags the
 reference by roughly its attitude and motor time constants (~0.24 s for the Crazyflie with
 RotorPy's gains), so it overshoots tight turns by about lag x change of velocity. Slowing the
@@ -21,33 +25,25 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from quadlab.control.controller import SE3Controller
 from quadlab.control.errors import ControlError
-from quadlab.control.gains import rotorpy_gains
-from quadlab.control.simulator import simulate
-from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
+from quadlab.control.loops import FlightSetup, Link, fly
 from quadlab.maps import MarginCheck, World
 from quadlab.trajopt import PiecewisePolynomial
 from quadlab.trajopt.limits import DynamicLimits, check_limits, scale_to_limits
 from quadlab.trajopt.retime import retime, retime_map
 from quadlab.trajopt.verify import verify_trajectory
 
-
-def rotorpy_default_controller(vehicle: VehicleParams = CRAZYFLIE) -> SE3Controller:
-    """RotorPy's SE3Control law with its default gains (no angular-rate feedforward, the
-    mixer's plain inverse) as a quadlab controller: in quadlab's simulator it flies like
-    RotorPy's controller in RotorPy's simulator (same positions to 1e-6 m, rotor saturation
-    included; tested)."""
-    return SE3Controller(vehicle, rotorpy_gains(), angular_feedforward=False, allocation="direct")
+OFFBOARD_LINK = Link(rate=100.0, latency=0.015)
+"""The lab's offboard radio link: the ground controller at 100 Hz, 15 ms from measurement to
+arrival (the ``offboard:`` names of ``tracking_controllers`` fly through it)."""
 
 
-def tracking_controllers(names: tuple[str, ...]) -> dict[str, SE3Controller]:
-    """Controllers by name: "report" (quadlab's, the report's gains) and "rotorpy" (above)."""
-    known = {"report": SE3Controller, "rotorpy": rotorpy_default_controller}
-    bad = [n for n in names if n not in known]
-    if bad:
-        raise ControlError(f"unknown controller {bad[0]!r} (expected one of {sorted(known)})")
-    return {n: known[n]() for n in names}
+def tracking_controllers(names: tuple[str, ...]) -> dict[str, FlightSetup]:
+    """Flight setups by name: "report" (quadlab's controller, the report's gains) and
+    "rotorpy" (RotorPy's SE3Control law, ``rotorpy_default_controller``) in the direct loop;
+    ``loop:controller`` for the lab's other loops (``onboard:mellinger``, ``onboard:lee``,
+    ``offboard:report`` through OFFBOARD_LINK, ...; ``control.loops.FlightSetup.parse``)."""
+    return {n: FlightSetup.parse(n, OFFBOARD_LINK) for n in names}
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,7 +67,7 @@ class TrackedTrajectory:
 def retime_until_tracked(
     trajectory: PiecewisePolynomial,
     world: World,
-    controllers: dict[str, SE3Controller],
+    controllers: dict[str, FlightSetup],
     margin: float = 0.25,
     *,
     limits: DynamicLimits | None = None,
@@ -86,7 +82,7 @@ def retime_until_tracked(
     Args:
         trajectory: a trajectory that itself keeps ``margin`` (e.g. ``safe_min_snap``'s).
         world: the World.
-        controllers: name -> SE3Controller (see ``tracking_controllers``).
+        controllers: name -> FlightSetup (see ``tracking_controllers``).
         margin: clearance every simulated flight must keep, m.
         limits: re-checked on the result (scaled slower if a transition breaks one).
         lookback: s of reference time before a close point whose speed is capped.
@@ -109,16 +105,23 @@ def retime_until_tracked(
     speed = np.ones_like(grid)
     traj = trajectory
 
-    # the controllers' flights of a round run side by side (the simulation loop releases the
-    # GIL); contact radius 0: the whole flight is seen, not just its first contact
+    # the direct loop's flights of a round run side by side (the compiled loop releases the
+    # GIL), the firmware loops' in this thread; contact radius 0: the whole flight is seen,
+    # not just its first contact
     pool = ThreadPoolExecutor(max_workers=min(len(controllers), os.cpu_count() or 1))
 
     def fly_all(traj: PiecewisePolynomial) -> dict:
         futures = {
-            n: pool.submit(simulate, traj, world, controller=c, robot_radius=0.0)
+            n: pool.submit(fly, traj, world, c, robot_radius=0.0)
             for n, c in controllers.items()
+            if not c.uses_firmware
         }
-        return {n: f.result() for n, f in futures.items()}
+        here = {
+            n: fly(traj, world, c, robot_radius=0.0)
+            for n, c in controllers.items()
+            if c.uses_firmware
+        }
+        return {n: futures[n].result() if n in futures else here[n] for n in controllers}
 
     with pool:
         for rounds in range(max_rounds + 1):

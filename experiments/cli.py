@@ -1,4 +1,9 @@
-"""The ``quadlab`` command line: ``quadlab maps ...``, ``quadlab plan ...`` and later commands.
+"""quadlab: plan, generate, fly and export Crazyflie trajectories through the lab's mazes.
+
+A typical session: check a map (maps), plan a path through it (plan), turn it into a
+trajectory and write it for the drone (trajectory), fly it in simulation in the loop the
+drone will use (fly), compare every planner and trajectory kind on many maps (compare,
+sweep), and export what the lab uploads with a record of how it was made (export).
 
 Exit codes: 0 success; 1 a well-formed request without a solution (e.g. no path);
 2 bad input (one line on stderr naming the file, field or value).
@@ -24,6 +29,10 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+COMPUTING = ("plan", "trajectory", "fly", "compare", "export", "sweep")
+"""Commands that run the compiled kernels (compiled first, with a word, when not cached)."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand registered."""
     from quadlab.experiments import (
@@ -36,7 +45,12 @@ def build_parser() -> argparse.ArgumentParser:
         cmd_trajectory,
     )
 
-    parser = _Parser(prog="quadlab", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="quadlab",
+        description=__doc__.split("\n\nExit codes")[0],
+        epilog="Exit codes: 0 success; 1 a well-formed request without a solution (no path, "
+        "a failed flight); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in (
         cmd_maps,
@@ -55,6 +69,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     try:
         args = build_parser().parse_args(argv)
+        if args.command in COMPUTING:
+            from quadlab.experiments.warmup import warm_up
+
+            warm_up()
         return int(args.func(args) or 0)
     except QuadlabError as exc:
         from quadlab.planners import NoPathError

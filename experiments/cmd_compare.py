@@ -17,7 +17,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="results folder (resumes if it holds results)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
     p.add_argument("--planners", nargs="+", default=list(PLANNERS))
-    p.add_argument("--trajectories", nargs="+", default=list(TRAJECTORIES))
+    p.add_argument(
+        "--kinds",
+        "--trajectories",
+        dest="trajectories",
+        nargs="+",
+        default=list(TRAJECTORIES),
+        help=f"trajectory kinds (default all: {', '.join(TRAJECTORIES)})",
+    )
     p.add_argument("--margin", type=float, default=0.25, help="flown clearance required, m")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-topp", action="store_true", help="skip the time-optimal bound")

@@ -1,9 +1,12 @@
-"""``quadlab export MAP --trajectory KIND [--planner P] --out DIR``: what the lab flies.
+"""``quadlab export MAP (--kind KIND | --trajectory FILE) [--planner P] --out DIR``: what
+the lab flies.
 
 Writes ``trajectory.csv`` (the exchange CSV, 100 Hz), ``crazyflie.csv`` (the high-level
-commander pieces, when they fit the Crazyflie's memory), ``flight.png`` and ``export.json``
-with the settings, margins, limits, software versions and the simulated result, so the
-lab can tell later exactly what it flew.
+commander pieces, refit into the Crazyflie's memory when longer, re-checked against the
+margin and limits), ``flight.png`` and ``export.json`` with the settings, margins, limits,
+software versions and the simulated flights in every loop it was flown in (the direct loop,
+and with the firmware bindings the lab's onboard and offboard loops), so the lab can tell
+later exactly what it flew.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ PACKAGES = (
     "casadi",
     "ompl",
     "python-fcl",
+    "cffirmware",
+    "cflib",
     "numba",
     "matplotlib",
 )
@@ -55,7 +60,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "export", help="export a trajectory for the lab (CSV, Crazyflie, plot, JSON)"
     )
     add_planner_options(p)
-    p.add_argument("--trajectory", required=True, choices=TRAJECTORIES)
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--kind", choices=TRAJECTORIES, help="trajectory kind to plan and export")
+    which.add_argument(
+        "--trajectory",
+        metavar="FILE",
+        help="export this trajectory file (exchange CSV or Crazyflie pieces) instead",
+    )
     add_trajectory_options(p, kind=False)
     p.add_argument("--out", required=True, help="folder to write")
     p.set_defaults(func=_export)
@@ -65,57 +76,93 @@ def _export(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from quadlab.control import CRAZYFLIE, report_gains, simulate
+    from quadlab.control import CRAZYFLIE, report_gains
+    from quadlab.control.firmware import firmware_available
+    from quadlab.control.loops import fly
+    from quadlab.control.tracking import tracking_controllers
+    from quadlab.experiments.cmd_plan import LAB_LOOPS
     from quadlab.experiments.figures import flight_figure
-    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS
+    from quadlab.experiments.pipeline import loop_limits
+    from quadlab.maps import load_world
     from quadlab.trajopt import ExportError
-    from quadlab.trajopt.exports import CRAZYFLIE_MAX_PIECES, write_crazyflie, write_csv
+    from quadlab.trajopt.exports import crazyflie_export, read_trajectory, write_csv
     from quadlab.trajopt.limits import check_limits
+    from quadlab.trajopt.verify import verify_trajectory
 
     out = Path(args.out)
-    optimized = args.trajectory == "min-snap-optimized"
-    world, res = trajectory_from_args(args, "min-snap" if optimized else args.trajectory, optimized)
+    loops = ("report",) + (LAB_LOOPS if firmware_available() else ())
+    setups = tracking_controllers(loops)
+    if args.trajectory:  # a file made elsewhere: exported and flown as it is
+        world = load_world(args.map)
+        traj = read_trajectory(args.trajectory)
+        limits = loop_limits(loops)
+        check = verify_trajectory(world, traj, args.margin)
+        kind, planner, path, plan_margin = "file", None, traj.evaluate(traj.breaks), None
+        summary = {
+            **check_limits(traj, limits).as_dict(),
+            "kind": kind,
+            "duration": traj.duration,
+            "segments": traj.num_segments,
+            "min_clearance": check.min_clearance,
+            "margin": check.margin,
+            "keeps_margin": check.ok,
+        }
+        trackable: tuple[str, ...] = ()
+    else:
+        optimized = args.kind == "min-snap-optimized"
+        world, res = trajectory_from_args(args, "min-snap" if optimized else args.kind, optimized)
+        traj, limits, check, summary = res.trajectory, res.limits, res.check, res.summary()
+        kind, planner, path, plan_margin = (
+            args.kind,
+            res.plan.method,
+            res.plan.path,
+            res.plan.margin,
+        )
+        trackable = trackable_names(args.trackable_by, optimized)
     out.mkdir(parents=True, exist_ok=True)
-    log = simulate(res.trajectory, world)
-    write_csv(res.trajectory, out / "trajectory.csv")
+    logs = {n: fly(traj, world, c) for n, c in setups.items()}
+    flights = {}
+    for n, log in logs.items():
+        f = log.summary()
+        f["left_bounds"] = not bool(world.contains(log.positions).all())
+        f["keeps_margin"] = f["success"] and f["min_clearance"] >= args.margin
+        flights[n] = {**f, **setups[n].describe()}
+    write_csv(traj, out / "trajectory.csv")
     try:
-        write_crazyflie(res.trajectory, out / "crazyflie.csv")
-        cf = {"file": "crazyflie.csv", "pieces": res.trajectory.num_segments}
+        fit = crazyflie_export(traj, world, args.margin, limits, out / "crazyflie.csv")
+        cf = {"file": "crazyflie.csv", **fit.as_dict()}
     except ExportError as exc:
-        cf = {"file": None, "reason": str(exc), "max_pieces": CRAZYFLIE_MAX_PIECES}
-    fig = flight_figure(
-        world,
-        res.plan.path,
-        res.trajectory,
-        log,
-        f"{world.name}: {args.trajectory} via {res.plan.method}",
-    )
+        cf = {"file": None, "reason": str(exc)}
+    fig = flight_figure(world, path, traj, logs["report"], f"{world.name}: {kind} via {planner}")
     fig.savefig(out / "flight.png", dpi=110)
     doc = {
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "map": {"source": args.map, "name": world.name, "world": world.to_dict()},
         "settings": {
-            "planner": res.plan.method,
-            "trajectory": args.trajectory,
+            "planner": planner,
+            "kind": kind,
+            "trajectory_file": args.trajectory,
             "speed": args.speed,
             "resolution": args.resolution,
             "seed": args.seed,
             "time_limit": args.time_limit,
-            "trackable_by": list(trackable_names(args.trackable_by, optimized)),
+            "trackable_by": list(trackable),
             "bound_ratio": args.bound_ratio,
         },
         "margins": {
             "flown_margin": args.margin,
-            "trajectory_margin": res.check.margin,
-            "planning_margin": res.plan.margin,
+            "trajectory_margin": check.margin,
+            "planning_margin": plan_margin,
             "robot_radius": 0.25,
         },
-        "limits": asdict(AGGRESSIVE_LIMITS),
-        "limit_report": check_limits(res.trajectory, AGGRESSIVE_LIMITS).as_dict(),
-        "trajectory": res.summary(),
+        "limits": asdict(limits),
+        "limit_report": check_limits(traj, limits).as_dict(),
+        "trajectory": summary,
         "crazyflie": cf,
+        "flown_in": list(flights),
+        "flights": flights,
         "simulation": {
-            **log.summary(),
+            **flights["report"],
             "vehicle": asdict(CRAZYFLIE),
             "gains": {k: v.tolist() for k, v in asdict(report_gains()).items()},
         },
@@ -124,8 +171,19 @@ def _export(args: argparse.Namespace) -> int:
     (out / "export.json").write_text(
         json.dumps(doc, indent=1, default=float) + "\n", encoding="utf-8"
     )
+    ok = all(f["keeps_margin"] and not f["left_bounds"] for f in flights.values())
     print(
         f"wrote {out}/trajectory.csv, {out}/export.json, {out}/flight.png"
-        + (", crazyflie.csv" if cf["file"] else f" (no Crazyflie file: {cf['reason']})")
+        + (
+            f", {out}/crazyflie.csv ({cf['pieces']} pieces, {cf['bytes']} of {cf['memory_bytes']} bytes)"
+            if cf["file"]
+            else f" (no Crazyflie file: {cf['reason']})"
+        )
+        + "; flown in "
+        + ", ".join(
+            f"{n} ({'keeps' if f['keeps_margin'] and not f['left_bounds'] else 'FAILS'} "
+            f"{args.margin:g} m)"
+            for n, f in flights.items()
+        )
     )
-    return 0 if log.summary()["success"] else 1
+    return 0 if ok else 1

@@ -59,11 +59,23 @@ def _ratio(text: str) -> float | None:
     return value
 
 
+LAB_LOOPS = ("onboard:mellinger", "onboard:lee", "offboard:report")
+"""The lab's firmware loops a default ``--optimize-time`` trajectory is flown in (when the
+firmware bindings are installed): uploaded and tracked by Mellinger or Lee, or the report's
+controller offboard at 100 Hz with 15 ms latency."""
+
+
 def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
-    """Controllers for ``--trackable-by``: both by default with ``--optimize-time`` (the
-    trajectories the lab flies are checked by flying them), none for 'none'."""
+    """Flight setups for ``--trackable-by``: by default with ``--optimize-time`` quadlab's
+    and RotorPy's controllers in the direct loop, and the LAB_LOOPS when cffirmware is
+    installed (the trajectories the lab flies are checked by flying them); none for
+    'none'."""
+    from quadlab.control.firmware import firmware_available
+
     if option is None:
-        return ("report", "rotorpy") if optimize_time else ()
+        if not optimize_time:
+            return ()
+        return ("report", "rotorpy") + (LAB_LOOPS if firmware_available() else ())
     if option.strip().lower() == "none":
         return ()
     return tuple(n.strip() for n in option.split(",") if n.strip())
@@ -84,9 +96,11 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
         "--trackable-by",
         default=None,
         metavar="NAMES",
-        help="with --optimize-time: comma-separated controllers (report, rotorpy) whose "
-        "simulated flights must keep the margin (default: both; 'none': the optimised "
-        "trajectory without flights); tries min snap and min jerk, with and without a wide "
+        help="with --optimize-time: comma-separated controllers (report, rotorpy) or "
+        "loop:controller names (onboard:mellinger, onboard:lee, offboard:report, ...) whose "
+        "simulated flights must keep the margin (default: report, rotorpy and, with the "
+        "firmware bindings installed, onboard:mellinger, onboard:lee, offboard:report; "
+        "'none': the optimised trajectory without flights); tries min snap and min jerk, with and without a wide "
         "berth and headroom, slows each where a flight comes too close, keeps the one the "
         "first controller flies fastest",
     )

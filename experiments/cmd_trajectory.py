@@ -10,26 +10,37 @@ from quadlab.experiments.cmd_plan import (
     trajectory_from_args,
 )
 from quadlab.experiments.results import strict_json
-from quadlab.trajopt.exports import write_crazyflie, write_csv
+from quadlab.trajopt.exports import crazyflie_export, write_csv
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``trajectory`` command."""
-    p = sub.add_parser("trajectory", help="plan and generate a trajectory, export it")
+    p = sub.add_parser(
+        "trajectory",
+        help="plan a path and generate a trajectory; write it as an exchange CSV and Crazyflie pieces",
+    )
     add_planner_options(p)
     add_trajectory_options(p)
     p.add_argument("--csv", required=True, help="exchange CSV to write (100 Hz)")
-    p.add_argument("--crazyflie", default=None, help="Crazyflie piece file to write")
+    p.add_argument(
+        "--crazyflie",
+        default=None,
+        help="Crazyflie piece file to write (refit into at most 31 pieces within 1 cm when "
+        "longer; the pieces re-checked against the margin and limits)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(func=_trajectory)
 
 
 def _trajectory(args: argparse.Namespace) -> int:
-    _, res = trajectory_from_args(args)
-    if args.crazyflie:
-        write_crazyflie(res.trajectory, args.crazyflie)  # refused before any file is written
+    world, res = trajectory_from_args(args)
+    cf = None
+    if args.crazyflie:  # refused (ExportError) before any file is written
+        cf = crazyflie_export(res.trajectory, world, args.margin, res.limits, args.crazyflie)
     write_csv(res.trajectory, args.csv)
     s = res.summary()
+    if cf is not None:
+        s["crazyflie"] = {"file": args.crazyflie, **cf.as_dict()}
     if args.json:
         print(strict_json(s))
     else:
@@ -44,5 +55,12 @@ def _trajectory(args: argparse.Namespace) -> int:
             )
             + (f", {s['flight_over_bound']:.2f}x the bound" if "flight_over_bound" in s else "")
             + f" -> {args.csv}"
+            + (
+                f", {args.crazyflie} ({cf.pieces} pieces, {cf.bytes} of "
+                f"{cf.as_dict()['memory_bytes']} bytes"
+                + (f", refit within {cf.max_error * 1e3:.3f} mm)" if cf.refit else ")")
+                if cf is not None
+                else ""
+            )
         )
     return 0

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
@@ -26,6 +26,23 @@ AGGRESSIVE_LIMITS = DynamicLimits(
     thrust_fraction=0.8, max_tilt=1.047, max_speed=6.0, max_body_rate=30.0
 )
 """Limits of the optimised trajectories: 80 % of the Crazyflie's thrust, 60 degrees of tilt."""
+
+
+def loop_limits(
+    trackable_by: tuple[str, ...], limits: DynamicLimits = AGGRESSIVE_LIMITS
+) -> DynamicLimits:
+    """``limits`` against the thrust of the loops that will fly: a firmware loop
+    (``onboard:...``, ``offboard:...``) commands at most 0.48 N (its power distribution's
+    ceiling, 16.0 m/s^2 for the 30 g Crazyflie; ``control.firmware``) rather than the rotor
+    model's 19.17 m/s^2, so the same thrust fraction is taken of that."""
+    from quadlab.control.firmware import firmware_max_thrust_accel
+    from quadlab.control.loops import FlightSetup
+    from quadlab.control.vehicle import CRAZYFLIE
+
+    if not any(FlightSetup.parse(n).uses_firmware for n in trackable_by):
+        return limits
+    ceiling = firmware_max_thrust_accel(CRAZYFLIE)
+    return replace(limits, max_thrust_accel=min(limits.max_thrust_accel, ceiling))
 
 
 BOUND_RATIO = 1.5
@@ -98,10 +115,14 @@ def make_trajectory(
         margin: clearance the trajectory keeps (for ``optimize_time``: the *flown* margin;
             the trajectory keeps margin + TRACKING_ALLOWANCE where the endpoints allow).
         optimize_time: min-snap only: collision-safe, time-optimised and scaled to ``limits``.
-        limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS).
-        trackable_by: ``optimize_time`` only: controller names ("report", "rotorpy") whose
-            simulated flights must keep ``margin``; each of ``experiments.trackable``'s
-            candidates is slowed where they do not (``control.tracking.retime_until_tracked``),
+        limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS, against the
+            firmware's thrust ceiling when a firmware loop is named: ``loop_limits``).
+        trackable_by: ``optimize_time`` only: controller names ("report", "rotorpy", or
+            ``loop:controller`` such as "onboard:mellinger", "offboard:report";
+            ``control.tracking.tracking_controllers``) whose simulated flights must keep
+            ``margin``; each of ``experiments.trackable``'s candidates is slowed where the
+            direct loop's do not (``control.tracking.retime_until_tracked``), the best then
+            where the firmware loops' do not,
             and the one the first named controller flies to the goal soonest is returned
             (kind "min-snap-trackable" or "min-jerk-trackable"; its summary names the
             settings).
@@ -117,7 +138,7 @@ def make_trajectory(
     if trackable_by and not optimize_time:
         raise TrajoptError("trackable_by applies with optimize_time only")
     if optimize_time:
-        lim = limits or AGGRESSIVE_LIMITS
+        lim = limits or loop_limits(tuple(trackable_by))
         if not trackable_by:
             p, safe = optimized_trajectory(world, method, margin, lim, plan_options)
             return TrajectoryResult(

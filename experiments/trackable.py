@@ -108,9 +108,12 @@ def trackable_trajectory(
     ``plan_options`` is kept)."""
     if bound_ratio is not None and not (np.isfinite(bound_ratio) and bound_ratio >= 1.0):
         raise TrajoptError(f"bound_ratio must be >= 1 or None, got {bound_ratio}")
-    controllers = tracking_controllers(names)
+    setups = tracking_controllers(names)
+    # the candidates are searched with the direct loop's controllers (compiled, fast); the
+    # firmware loops then fly the best few and slow them further where they need it
+    controllers = {n: c for n, c in setups.items() if not c.uses_firmware} or setups
     t0 = time.perf_counter()
-    best, failures, tried = None, [], set()
+    best, failures, tried, choices = None, [], set(), []
     built: dict[tuple, tuple[PlanResult, SafeTrajectory] | Exception] = {}
     for cand in TRACKABLE_CANDIDATES:
         opts = dict(plan_options)
@@ -166,13 +169,17 @@ def trackable_trajectory(
         here = _Choice(
             cand, p, tracked, opts, settle, ratio, bound_ratio is not None and ratio > bound_ratio
         )
+        choices.append(here)
         if best is None or here.rank < best.rank:
             best = here
+    if best is not None and len(controllers) < len(setups):
+        best = _in_every_loop(choices, world, setups, margin, limits, bound_ratio, failures)
     if best is None:
         raise ControlError(
             f"no trackable trajectory for {', '.join(names)} keeping {margin:g} m; "
             + " | ".join(failures)
         )
+    names = tuple(setups)
     cand, p, tracked, opts, ratio = best.cand, best.plan, best.tracked, best.opts, best.ratio
     options = {
         "objective": f"min-{ORDERS[cand.order]}",
@@ -189,6 +196,43 @@ def trackable_trajectory(
             for n, f in tracked.flights.items()
         },
     }
+    options["tracking_setups"] = {n: c.describe() for n, c in setups.items()}
     kind = f"min-{ORDERS[cand.order]}-trackable"
     gen = time.perf_counter() - t0
     return TrajectoryResult(kind, p, tracked.trajectory, gen, tracked.margin_check, options, limits)
+
+
+FIRMWARE_TRIES = 3
+"""Direct-loop winners (best first) the firmware loops try before giving up."""
+
+
+def _in_every_loop(
+    choices: list[_Choice],
+    world: World,
+    setups: dict,
+    margin: float,
+    limits: DynamicLimits,
+    bound_ratio: float | None,
+    failures: list[str],
+) -> _Choice | None:
+    """The best of the direct loop's choices, retimed until every setup (the firmware loops
+    too) keeps ``margin``; None when none of the first FIRMWARE_TRIES can be."""
+    first = next(iter(setups))
+    for c in sorted(choices, key=lambda c: c.rank)[:FIRMWARE_TRIES]:
+        try:
+            again = retime_until_tracked(
+                c.tracked.trajectory, world, setups, margin, limits=limits, max_rounds=30
+            )
+        except ControlError as exc:
+            failures.append(f"{c.cand} in every loop: {exc}")
+            continue
+        tracked = replace(
+            again,
+            rounds=c.tracked.rounds + again.rounds,
+            slowdown=c.tracked.slowdown * again.slowdown,
+        )
+        settle = tracked.flights[first]["flight_time"]
+        ratio = settle / phase_plane_bound(tracked.trajectory, limits.thrust_accel)
+        beyond = bound_ratio is not None and ratio > bound_ratio
+        return _Choice(c.cand, c.plan, tracked, c.opts, settle, ratio, beyond)
+    return None

@@ -3,6 +3,10 @@
 * ``shared_dir``: the folder (skip when absent).
 * ``shared_map``: a function ``name -> Path`` that skips the test when the file is absent.
 * ``shared_map_path``: parametrises a test over every shared JSON map (52 of them).
+* ``no_firmware``: cffirmware made to fail to import, as on a machine without it.
+* ``firmware``: the Crazyflie firmware bindings (cffirmware); skipped only where
+  ../shared has no firmware folder to install them from (there, a missing or broken
+  install fails the test instead of hiding behind a skip).
 """
 
 from __future__ import annotations
@@ -46,3 +50,32 @@ def shared_map() -> Callable[[str], Path]:
         return p
 
     return get
+
+
+SHARED_FIRMWARE = _ROOT.parent / "shared" / "crazyflie-firmware"
+
+
+@pytest.fixture
+def firmware():
+    from quadlab.control.firmware import FirmwareMissing, firmware_module
+
+    try:
+        return firmware_module()
+    except FirmwareMissing as exc:
+        if SHARED_FIRMWARE.is_dir():
+            pytest.fail(f"{SHARED_FIRMWARE} is present but cffirmware does not import: {exc}")
+        pytest.skip(f"no Crazyflie firmware bindings ({exc})")
+
+
+@pytest.fixture
+def no_firmware(monkeypatch):
+    import importlib
+
+    real = importlib.import_module
+
+    def refuse(name, *args, **kwargs):
+        if name == "cffirmware":
+            raise ImportError("No module named 'cffirmware'")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(importlib, "import_module", refuse)

@@ -45,8 +45,8 @@ def test_rotorpy_default_controller_is_rotorpys_se3control(leg):
     """quadlab's simulator with ``rotorpy_default_controller`` flies like RotorPy's own
     SE3Control (default gains) in RotorPy's simulator: the trackability check of
     ``control.tracking`` stands in for RotorPy's loop (no rotor saturates here)."""
+    from quadlab.control.controller import rotorpy_default_controller
     from quadlab.control.rotorpy_adapter import fly_in_rotorpy
-    from quadlab.control.tracking import rotorpy_default_controller
 
     w, tr = leg
     theirs = fly_in_rotorpy(tr, w, sim_rate=200.0, safety_margin=0.0)["state"]["x"]
@@ -62,8 +62,8 @@ def test_rotorpy_default_controller_matches_rotorpy_when_rotors_saturate():
     """An aggressive trajectory (the optimised one, which RotorPy's controller cannot fly
     on this leg) saturates rotors; with RotorPy's plain mixer inverse the two loops still
     agree to 1e-6 m while RotorPy's runs (it stops at its first contact)."""
+    from quadlab.control.controller import rotorpy_default_controller
     from quadlab.control.rotorpy_adapter import fly_in_rotorpy
-    from quadlab.control.tracking import rotorpy_default_controller
     from quadlab.experiments.pipeline import make_trajectory
 
     w = load_world("lab_maze_3")

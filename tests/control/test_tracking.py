@@ -5,11 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from quadlab.control import ControlError, simulate
-from quadlab.control.tracking import (
-    retime_until_tracked,
-    rotorpy_default_controller,
-    tracking_controllers,
-)
+from quadlab.control.controller import rotorpy_default_controller
+from quadlab.control.tracking import retime_until_tracked, tracking_controllers
 from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, BOUND_RATIO, make_trajectory
 from quadlab.experiments.trackable import HEADROOM_WINDOWS
 from quadlab.maps import load_world
@@ -52,8 +49,12 @@ def test_a_trajectory_already_tracked_is_returned_unchanged():
 
 def test_bad_settings_are_refused(lab_leg):
     w, tr = lab_leg
-    with pytest.raises(ControlError, match="unknown controller 'pid'"):
-        tracking_controllers(("pid",))
+    with pytest.raises(ControlError, match="controller 'bogus' cannot fly the direct loop"):
+        tracking_controllers(("bogus",))
+    with pytest.raises(ControlError, match="unknown loop 'sideways'"):
+        tracking_controllers(("sideways:report",))
+    with pytest.raises(ControlError, match="controller 'lee' cannot fly the offboard loop"):
+        tracking_controllers(("offboard:lee",))
     with pytest.raises(ControlError, match="shrink"):
         retime_until_tracked(tr, w, tracking_controllers(("report",)), shrink=1.5)
     with pytest.raises(ControlError, match="at least one"):

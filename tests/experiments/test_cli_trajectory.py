@@ -44,7 +44,9 @@ def test_trajectory_constant_velocity_text(tmp_path, capsys):
     assert "time_optimal_bound" not in json.loads(capsys.readouterr().out)
 
 
-def test_trajectory_too_long_for_crazyflie_exits_2(tmp_path, capsys):
+def test_trajectory_that_no_31_pieces_fit_exits_2(tmp_path, capsys):
+    """A constant-velocity polyline of 59 pieces has corners no smooth fit follows within
+    1 cm: refused with the fit's error, nothing written."""
     rc = main(
         [
             "trajectory",
@@ -56,7 +58,9 @@ def test_trajectory_too_long_for_crazyflie_exits_2(tmp_path, capsys):
         ]
     )
     assert rc == 2
-    assert "at most 31" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no 31 degree-7 pieces stay within 0.01 m" in err and "(59 pieces)" in err
+    assert not (tmp_path / "c.csv").exists() and not (tmp_path / "t.csv").exists()
 
 
 def test_trajectory_bad_speed_exits_2(tmp_path, capsys):
@@ -73,11 +77,22 @@ def test_trajectory_bad_bound_ratio_exits_2(tmp_path, capsys):
     assert "expected a number >= 1 or 'none', got '0.8'" in err and "\n" not in err
 
 
-def test_optimize_time_is_trackable_by_both_controllers_unless_told(tmp_path, capsys):
-    """The issue's command line gives the trajectories both controllers were flown on."""
+def test_optimize_time_is_trackable_in_the_lab_loops_unless_told(tmp_path, capsys):
+    """The issue's command line gives the trajectories both direct-loop controllers and the
+    lab's firmware loops were flown on, planned against the firmware's thrust ceiling."""
+    from quadlab.control.firmware import firmware_available
+    from quadlab.experiments.cmd_plan import LAB_LOOPS
+
     args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
     assert main([*args, "--csv", str(tmp_path / "t.csv")]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["kind"].endswith("-trackable") and set(s["tracking_flights"]) == {"report", "rotorpy"}
+    loops = set(LAB_LOOPS) if firmware_available() else set()
+    assert s["kind"].endswith("-trackable")
+    assert set(s["tracking_flights"]) == {"report", "rotorpy"} | loops
+    for name, f in s["tracking_flights"].items():
+        assert f["status"] == "completed" and f["min_clearance"] >= 0.25, name
+    if loops:  # 80 % of the firmware's 0.48 N over 30 g (16.0 m/s^2), not of 19.17 m/s^2
+        assert s["peak_thrust_ratio"] <= 0.8 + 1e-9
+        assert s["peak_thrust_ratio"] * 0.48 / 0.030 <= 0.8 * 16.0 + 1e-6
     assert main([*args, "--csv", str(tmp_path / "t.csv"), "--trackable-by", "none"]) == 0
     assert json.loads(capsys.readouterr().out)["kind"] == "min-snap-optimized"

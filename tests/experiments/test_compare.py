@@ -79,15 +79,25 @@ def test_compare_bad_names_exit_2(tmp_path, capsys, args):
 
 def test_export_writes_everything(tmp_path, capsys):
     out = tmp_path / "export"
-    assert (
-        main(["export", "lab_maze_1", "--trajectory", "min-snap-optimized", "--out", str(out)]) == 0
-    )
+    assert main(["export", "lab_maze_1", "--kind", "min-snap-optimized", "--out", str(out)]) == 0
     doc = json.loads((out / "export.json").read_text())
     assert {"settings", "margins", "limits", "software", "simulation", "crazyflie"} <= doc.keys()
-    # what the lab flies was flown first by both controllers (the default for optimised ones)
-    assert doc["settings"]["trackable_by"] == ["report", "rotorpy"]
+    # what the lab flies was flown first by both controllers and the lab's firmware loops
+    # (the default for optimised ones), and then again in every loop by the export
+    from quadlab.control.firmware import firmware_available
+    from quadlab.experiments.cmd_plan import LAB_LOOPS
+    from quadlab.trajopt.exports import read_crazyflie
+
+    loops = list(LAB_LOOPS) if firmware_available() else []
+    assert doc["settings"]["trackable_by"] == ["report", "rotorpy", *loops]
     flights = doc["trajectory"]["tracking_flights"]
     assert all(f["min_clearance"] >= 0.25 for f in flights.values())
+    assert doc["flown_in"] == ["report", *loops]
+    for name, f in doc["flights"].items():
+        assert f["keeps_margin"] and not f["left_bounds"] and f["min_clearance"] >= 0.25, name
+    pieces = read_crazyflie(out / "crazyflie.csv")
+    assert pieces.num_segments == doc["crazyflie"]["pieces"] <= 31
+    assert doc["crazyflie"]["bytes"] == 132 * pieces.num_segments
     assert (
         doc["software"]["numpy"]
         and doc["simulation"]["success"]

@@ -1,0 +1,342 @@
+"""The lab's control loops, selected by name, each flown in quadlab's dynamics.
+
+- ``direct``: a quadlab controller (``report`` or ``rotorpy``) commands rotor speeds at
+  500 Hz (``simulator.simulate``, compiled).
+- ``offboard``: a quadlab controller on the ground computer at ``Link.rate`` (100 Hz) sends
+  collective thrust, attitude and body rates over a radio link (``Link.latency``,
+  ``Link.drop_rate``) to the firmware's attitude controller (``firmware_controller``,
+  Mellinger by default: its manual mode takes thrust, attitude and rate feedforward), which
+  drives the motors through the firmware's power distribution at 1 kHz.
+- ``onboard``: the trajectory as Crazyflie pieces (at most 31, refit if needed,
+  ``trajopt.exports.fit_crazyflie``) in the firmware's own planner, evaluated at 100 Hz as
+  the high-level commander does and tracked by a firmware controller (``mellinger``,
+  ``lee``, ``brescianini`` or ``pid``) at 1 kHz.
+
+The firmware loops step the plant once per firmware tick (1 ms RK4, motor lag included);
+measurement latency and noise of ``Disturbances`` apply to the state the controllers see,
+wind, gusts, mass and thrust errors to the plant. The firmware's code comes through
+``control.firmware`` (cffirmware, an optional extra).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from quadlab.control import _kernels as K
+from quadlab.control.controller import SE3Controller, rotorpy_default_controller
+from quadlab.control.disturbances import Disturbances
+from quadlab.control.errors import ControlError
+from quadlab.control.firmware import (
+    FIRMWARE_CONTROLLERS,
+    FIRMWARE_RATE,
+    HL_COMMANDER_RATE,
+    FirmwareController,
+    FirmwarePlanner,
+)
+from quadlab.control.simulator import (
+    RUNAWAY_SPEED,
+    FlightLog,
+    finish_flight,
+    reference_rows,
+    simulate,
+)
+from quadlab.control.state import State
+from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
+from quadlab.maps import World
+
+LOOPS = ("direct", "offboard", "onboard")
+GROUND_CONTROLLERS = ("report", "rotorpy")
+"""quadlab's controllers: the report's SE(3) controller and RotorPy's SE3Control law."""
+
+
+def ground_controller(name: str, vehicle: VehicleParams = CRAZYFLIE) -> SE3Controller:
+    """quadlab's controller by name (GROUND_CONTROLLERS)."""
+    if name == "report":
+        return SE3Controller(vehicle)
+    if name == "rotorpy":
+        return rotorpy_default_controller(vehicle)
+    raise ControlError(f"unknown controller {name!r} (expected one of {GROUND_CONTROLLERS})")
+
+
+@dataclass(frozen=True)
+class Link:
+    """The radio link of the offboard loop.
+
+    Attributes:
+        rate: Hz at which the ground controller runs and sends a setpoint (<= 1000).
+        latency: s from the ground controller's measurement to the setpoint's arrival
+            (rounded to firmware ticks, 1 ms).
+        drop_rate: probability that a packet is lost (the firmware keeps the last one).
+        seed: seed of the drops.
+    """
+
+    rate: float = 100.0
+    latency: float = 0.0
+    drop_rate: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.rate) and 0 < self.rate <= FIRMWARE_RATE):
+            raise ControlError(f"link rate must be in (0, {FIRMWARE_RATE:g}] Hz, got {self.rate}")
+        if not (np.isfinite(self.latency) and 0 <= self.latency <= 1.0):
+            raise ControlError(f"link latency must be in [0, 1] s, got {self.latency}")
+        if not (np.isfinite(self.drop_rate) and 0 <= self.drop_rate < 1):
+            raise ControlError(f"link drop_rate must be in [0, 1), got {self.drop_rate}")
+
+
+@dataclass(frozen=True)
+class FlightSetup:
+    """Which loop flies, with which controller (see the module docstring).
+
+    Attributes:
+        loop: one of LOOPS.
+        controller: ``direct``/``offboard``: one of GROUND_CONTROLLERS; ``onboard``: one of
+            FIRMWARE_CONTROLLERS.
+        firmware_controller: ``offboard`` only: the firmware's attitude controller.
+        link: ``offboard`` only: the radio link.
+    """
+
+    loop: str = "direct"
+    controller: str = "report"
+    firmware_controller: str = "mellinger"
+    link: Link = field(default_factory=Link)
+
+    def __post_init__(self) -> None:
+        if self.loop not in LOOPS:
+            raise ControlError(f"unknown loop {self.loop!r} (expected one of {LOOPS})")
+        allowed = FIRMWARE_CONTROLLERS if self.loop == "onboard" else GROUND_CONTROLLERS
+        if self.controller not in allowed:
+            raise ControlError(
+                f"controller {self.controller!r} cannot fly the {self.loop} loop (expected one "
+                f"of {allowed})"
+            )
+        if self.firmware_controller not in FIRMWARE_CONTROLLERS:
+            raise ControlError(
+                f"unknown firmware controller {self.firmware_controller!r} (expected one of "
+                f"{FIRMWARE_CONTROLLERS})"
+            )
+
+    @classmethod
+    def parse(cls, name: str, link: Link | None = None) -> FlightSetup:
+        """From ``loop:controller`` (e.g. ``onboard:mellinger``, ``offboard:report``) or a
+        bare controller name (``report``, ``rotorpy``: direct; a firmware controller:
+        onboard)."""
+        loop, sep, ctrl = name.partition(":")
+        if not sep:
+            loop, ctrl = ("onboard" if name in FIRMWARE_CONTROLLERS else "direct"), name
+        return cls(loop, ctrl, link=link or Link())
+
+    @property
+    def name(self) -> str:
+        """``loop:controller``."""
+        return f"{self.loop}:{self.controller}"
+
+    @property
+    def uses_firmware(self) -> bool:
+        """Whether the loop runs the firmware's code (needs cffirmware)."""
+        return self.loop != "direct"
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready settings."""
+        out: dict[str, Any] = {"loop": self.loop, "controller": self.controller}
+        if self.loop == "offboard":
+            out["firmware_controller"] = self.firmware_controller
+            out["link"] = {
+                "rate": self.link.rate,
+                "latency": self.link.latency,
+                "drop_rate": self.link.drop_rate,
+            }
+        return out
+
+
+def fly(
+    trajectory: Any,
+    world: World | None = None,
+    setup: FlightSetup | None = None,
+    *,
+    vehicle: VehicleParams = CRAZYFLIE,
+    disturbances: Disturbances | None = None,
+    initial_state: State | None = None,
+    t_final: float | None = None,
+    settle_time: float = 3.0,
+    robot_radius: float = 0.25,
+    plant: Plant | None = None,
+) -> FlightLog:
+    """Fly ``trajectory`` in the loop of ``setup`` (default: direct, report controller).
+
+    Args: as ``simulator.simulate`` (the direct loop runs it at 500 Hz); the firmware loops
+    tick at 1 kHz. ``onboard`` needs a PiecewisePolynomial (it is uploaded as pieces).
+    ``plant``: firmware loops only, another simulator's dynamics stepped once a tick
+    (``rotorpy_adapter.RotorPyPlant``); default quadlab's compiled dynamics.
+
+    Returns:
+        The FlightLog; its ``info`` names the loop, controller and link, and for the
+        firmware loops counts ``nan_outputs`` (controller outputs that were not finite and
+        were replaced by the previous command) and ``dropped_packets``.
+    """
+    setup = setup or FlightSetup()
+    if setup.loop == "direct":
+        if plant is not None:
+            raise ControlError("plant: the direct loop flies quadlab's compiled dynamics only")
+        log = simulate(
+            trajectory,
+            world,
+            vehicle=vehicle,
+            controller=ground_controller(setup.controller, vehicle),
+            disturbances=disturbances,
+            initial_state=initial_state,
+            t_final=t_final,
+            settle_time=settle_time,
+            robot_radius=robot_radius,
+        )
+        log.info.update(setup.describe())
+        return log
+    return _fly_firmware(
+        trajectory,
+        world,
+        setup,
+        vehicle,
+        disturbances or Disturbances(),
+        initial_state,
+        t_final,
+        settle_time,
+        robot_radius,
+        plant,
+    )
+
+
+class Plant(Protocol):
+    """Dynamics a firmware loop steps: ``step(s, thrusts, wind, dt) -> (s, diverged)`` with
+    the packed state s (17,), per-rotor thrust commands (4,) N in quadlab's rotor order, the
+    wind (3,) m/s and the step dt (s)."""
+
+    def step(
+        self, s: np.ndarray, thrusts: np.ndarray, wind: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, bool]: ...
+
+
+def _onboard_rows(trajectory: Any) -> tuple[np.ndarray, int]:
+    """Crazyflie rows of the trajectory to upload (refit to fit the memory when needed) and
+    the number of pieces of the original."""
+    from quadlab.trajopt import PiecewisePolynomial
+    from quadlab.trajopt.exports import crazyflie_rows, fit_crazyflie
+
+    if not isinstance(trajectory, PiecewisePolynomial):
+        raise ControlError("the onboard loop flies a PiecewisePolynomial (uploaded as pieces)")
+    return crazyflie_rows(fit_crazyflie(trajectory).trajectory), trajectory.num_segments
+
+
+def _fly_firmware(
+    trajectory: Any,
+    world: World | None,
+    setup: FlightSetup,
+    vehicle: VehicleParams,
+    dist: Disturbances,
+    initial_state: State | None,
+    t_final: float | None,
+    settle_time: float,
+    robot_radius: float,
+    plant: Plant | None,
+) -> FlightLog:
+    t0 = time.perf_counter()
+    if not (np.isfinite(robot_radius) and robot_radius >= 0):
+        raise ControlError(f"robot_radius must be >= 0 m, got {robot_radius}")
+    duration = float(getattr(trajectory, "duration", 0.0))
+    tf = duration + settle_time if t_final is None else float(t_final)
+    if not (np.isfinite(tf) and tf > 0):
+        raise ControlError(f"t_final must be a positive number of s, got {tf}")
+    dt = 1.0 / FIRMWARE_RATE
+    n = int(np.ceil(tf * FIRMWARE_RATE - 1e-9))
+    times = np.arange(n + 1) * dt
+    refs = reference_rows(trajectory, times)
+    if initial_state is None:
+        initial_state = State.hover(refs[0, 0:3], vehicle.hover_rotor_speed, refs[0, 15])
+    initial_state.check()
+    true_vehicle = vehicle.with_changes(mass=vehicle.mass * (1.0 + dist.mass_error))
+    p = true_vehicle.vector(np.asarray(dist.thrust_scale, dtype=float))
+    winds = dist.wind_series(n, dt)
+    noise = dist.noise_series(n)
+    meas_delay = round(dist.latency * FIRMWARE_RATE)
+    info: dict[str, Any] = {
+        **setup.describe(),
+        "physics_rate": FIRMWARE_RATE,
+        "control_rate": FIRMWARE_RATE,
+        "robot_radius": robot_radius,
+        "disturbances": dist,
+        "vehicle": vehicle.name,
+        "plant": "quadlab" if plant is None else type(plant).__name__,
+    }
+
+    onboard = setup.loop == "onboard"
+    fc = FirmwareController(setup.controller if onboard else setup.firmware_controller, vehicle)
+    hl_every = round(FIRMWARE_RATE / HL_COMMANDER_RATE)
+    if onboard:
+        rows, original = _onboard_rows(trajectory)
+        planner = FirmwarePlanner(rows)
+        planner.start(0.0)
+        info.update(uploaded_pieces=len(rows), trajectory_pieces=original)
+    else:
+        ground = ground_controller(setup.controller, vehicle)
+        cvec = ground.vector
+        send_every = max(1, round(FIRMWARE_RATE / setup.link.rate))
+        delay = round(setup.link.latency * FIRMWARE_RATE)
+        drops = np.random.default_rng([setup.link.seed, 3]).random(n // send_every + 1)
+        packets: deque = deque()
+        dropped = 0
+
+    states = np.empty((n + 1, 17))
+    thrusts = np.zeros((n, 4))
+    s = initial_state.pack()
+    states[0] = s
+    diverged = False
+    done = n
+    for k in range(n):
+        meas = K.measured(states, k, meas_delay, noise[k])
+        fc.set_state(meas)
+        if onboard:
+            if k % hl_every == 0:
+                planner.feed(fc, k * dt)
+        else:
+            if k % send_every == 0:
+                u1, rdes, wdes = K.se3_outer(meas, refs[k], cvec)
+                if k == 0:  # the link streamed before take-off: the first one is in place
+                    fc.set_attitude(u1, rdes, wdes)
+                elif drops[k // send_every] >= setup.link.drop_rate:
+                    packets.append((k + delay, u1, rdes, wdes))
+                else:
+                    dropped += 1
+            while packets and packets[0][0] <= k:
+                _, u1, rdes, wdes = packets.popleft()
+                fc.set_attitude(u1, rdes, wdes)
+        f = fc.step(k)
+        thrusts[k] = f
+        if plant is None:
+            s, code = K.plant_step(s, f, p, winds[k], dt, 1, RUNAWAY_SPEED)
+            lost = code == K.STATUS_DIVERGED
+        else:
+            s, lost = plant.step(s, f, winds[k], dt)
+        states[k + 1] = s
+        if lost:
+            diverged, done = True, k + 1
+            break
+    info["nan_outputs"] = fc.nan_outputs
+    if not onboard:
+        info["dropped_packets"] = dropped
+    cmds = np.sqrt(np.maximum(thrusts[:done], 0.0) / p[5]).clip(p[8], p[9])
+    return finish_flight(
+        trajectory,
+        world,
+        times[: done + 1],
+        states[: done + 1],
+        cmds,
+        refs[: done + 1],
+        diverged,
+        robot_radius,
+        tf,
+        t0,
+        info,
+    )

@@ -1,0 +1,60 @@
+"""Compiling quadlab's kernels ahead of the first real job, and saying so.
+
+The numba kernels (clearance, grid search, closed-form QP, the simulation loop) are compiled
+on their first call after installation and cached beside their modules; later processes
+load them in well under a second. A first ``quadlab compare`` would otherwise sit silently
+for about 40 s on its first row (and each worker process would compile them again).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+import time
+from pathlib import Path
+from typing import TextIO
+
+KERNELS = {
+    "quadlab.maps._clearance_kernel": "points_clearance_kernel",
+    "quadlab.planners._search_kernel": "best_first_search",
+    "quadlab.trajopt.qp._closed_form_kernel": "_r4",
+    "quadlab.control._kernels": "simulate_loop",
+}
+"""Kernel modules and one function of each whose cache index marks it compiled."""
+
+
+def kernels_cached() -> bool:
+    """Whether numba's cache holds every module's kernels (index files beside them)."""
+    for module, function in KERNELS.items():
+        spec = importlib.util.find_spec(module)
+        if spec is None or spec.origin is None:
+            return False
+        origin = Path(spec.origin)
+        folder = origin.parent / "__pycache__"
+        if not any(folder.glob(f"{origin.stem}.{function}-*.nbi")):
+            return False
+    return True
+
+
+def warm_up(out: TextIO = sys.stderr) -> float:
+    """Compile the kernels now if they are not cached, with a line on ``out`` before and
+    after; returns the seconds it took (0 when they were cached)."""
+    if kernels_cached():
+        return 0.0
+    print(
+        "quadlab: compiling its kernels (first run after installation, about 40 s; cached "
+        "for later runs)...",
+        file=out,
+        flush=True,
+    )
+    t0 = time.perf_counter()
+    from quadlab.control import simulate
+    from quadlab.experiments.pipeline import make_trajectory
+    from quadlab.maps import load_world
+
+    world = load_world("empty_room")
+    res = make_trajectory(world, "min-snap", optimize_time=True)
+    simulate(res.trajectory, world)
+    took = time.perf_counter() - t0
+    print(f"quadlab: kernels compiled in {took:.0f} s", file=out, flush=True)
+    return took

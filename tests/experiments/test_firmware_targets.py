@@ -1,0 +1,45 @@
+"""The lab's question, will the drone fly it: the trajectory of ``quadlab trajectory MAP
+--kind min-snap --optimize-time --crazyflie cf.csv`` on the course's maze and the three lab
+legs fits the Crazyflie, and that file, as uploaded, is flown keeping 0.25 m inside the room
+by the firmware's onboard Mellinger and Lee controllers (in quadlab's dynamics and, on one
+leg, in RotorPy's under the same firmware code, agreeing), by the report's controller
+offboard at 100 Hz through 15 ms of latency, and in the direct loop. test_over_under's
+trajectory, too long for the memory as it is, is refit into 31 pieces within 1 cm."""
+
+from __future__ import annotations
+
+import pytest
+from quadlab.experiments.firmware_report import report_map
+
+MAPS = ["test_maze", "maze_2022_1", "maze_2022_2", "maze_2022_3", "test_over_under"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", MAPS)
+def test_the_lab_command_gives_a_file_every_loop_flies(firmware, shared_map, name):
+    row = report_map(str(shared_map(f"{name}.json")), rotorpy=name == "maze_2022_1")
+    assert "error" not in row, row
+    assert set(row["trackable_by"]) == {
+        "report",
+        "rotorpy",
+        "onboard:mellinger",
+        "onboard:lee",
+        "offboard:report",
+    }
+    cf = row["crazyflie"]
+    assert cf["pieces"] <= 31 and cf["bytes"] <= 4096 and cf["keeps_margin"]
+    assert cf["max_fit_error"] <= 0.01
+    if name == "test_over_under":  # 75 pieces before (the issue's exit 2)
+        assert cf["refit"]
+    assert row["peak_thrust_ratio"] <= 0.8 + 1e-9  # of the firmware's 16.0 m/s^2
+    expected = {"onboard:mellinger", "onboard:lee", "offboard:report", "direct:report"}
+    if name == "maze_2022_1":
+        expected |= {"onboard:mellinger (RotorPy)", "onboard:lee (RotorPy)"}
+    assert set(row["flights"]) == expected
+    for loop, f in row["flights"].items():
+        assert f["status"] == "completed", loop
+        assert f["min_clearance"] >= 0.25, (loop, f["min_clearance"])
+        assert f["inside_room"], loop
+        if "RotorPy" in loop:
+            assert f["max_distance_to_quadlab"] < 1e-4, loop
+    assert row["keeps_margin_everywhere"]
