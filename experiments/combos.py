@@ -92,7 +92,8 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             seed=c.seed,
             time_limit=c.time_limit,
         )
-        log = simulate(res.trajectory, world)
+        # contact at the combination's own margin: a row's verdict follows its margin
+        log = simulate(res.trajectory, world, robot_radius=c.margin)
         s = log.summary()
         problem = flight_problem(s, c.margin)
         row.update(

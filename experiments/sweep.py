@@ -218,7 +218,9 @@ def run_point(job: dict[str, Any]) -> dict[str, Any]:
             seed=int(p["seed"]),
         )
         ctrl = SE3Controller(gains=report_gains(settling_time=p["settling_time"]))
-        log = simulate(res.trajectory, w, controller=ctrl, disturbances=dist)
+        log = simulate(
+            res.trajectory, w, controller=ctrl, disturbances=dist, robot_radius=p["margin"]
+        )
         s = log.summary()
         problem = flight_problem(s, p["margin"])
         row.update(

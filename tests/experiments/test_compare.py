@@ -108,3 +108,18 @@ def test_export_writes_everything(tmp_path, capsys):
         and (out / "crazyflie.csv").exists()
         and (out / "flight.png").exists()
     )
+
+
+@pytest.mark.parametrize("margin, success", [(0.12, True), (0.30, None)])
+def test_a_rows_verdict_follows_its_own_margin(margin, success):
+    """The contact radius of a row's flight is its margin: at 0.12 m the report's constant
+    velocity through the lab's hurdle keeps about 0.21 m and succeeds (with the old fixed
+    0.25 m radius it was called a collision); at 0.30 m a success means 0.30 m was kept."""
+    row = run_combination(Combination("lab_maze_3", "astar", "constant-velocity", margin=margin))
+    if success is not None:
+        assert row["success"] is success and row["status"] == "completed"
+        assert margin <= row["min_clearance"] < 0.25
+    assert row["success"] == (row["status"] == "completed" and row["min_clearance"] >= margin)
+    ok = Combination("lab_maze_1", "astar", "constant-velocity", margin=margin)
+    row = run_combination(ok)
+    assert row["success"] and row["min_clearance"] >= margin

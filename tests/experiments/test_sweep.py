@@ -80,3 +80,21 @@ def test_sweep_cli(tmp_path, capsys):
     assert main(["sweep", str(cfg), "--out", str(tmp_path / "out2")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "gird" in err
+
+
+@pytest.mark.parametrize("margin", [0.12, 0.30])
+def test_a_sweep_point_is_flown_at_its_own_margin(margin):
+    from quadlab.experiments.sweep import DEFAULTS, run_point
+
+    job = {
+        "map": "lab_maze_3" if margin < 0.25 else "lab_maze_1",
+        "planner": "astar",
+        "trajectory": "constant-velocity",
+        "disturbances": {},
+        "point": {**DEFAULTS, "margin": margin},
+    }
+    row = run_point(job)
+    assert row["success"], row["reason"]  # lab_maze_3 at 0.12 m was "collided" before
+    assert row["min_clearance"] >= margin
+    if margin < 0.25:
+        assert row["min_clearance"] < 0.25  # it did pass inside the old fixed radius
