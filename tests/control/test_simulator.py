@@ -18,7 +18,13 @@ def test_lab_leg_flies_and_reports(shared_map):
     s = log.summary()
     assert s["success"] and s["status"] == "completed"
     assert s["min_clearance"] >= 0.25
-    assert 0 < s["flight_time"] <= tr.duration + 1.0
+    # the flight counts from when it stays within 0.1 m of the goal: just after the
+    # reference itself enters that ball (3.08 s of 3.66 s), behind it by the controller's
+    # lag (measured 0.07 s); a flight time off the reference's by more than 0.2 s is a defect
+    t = np.linspace(0.0, tr.duration, 20001)
+    far = np.linalg.norm(tr.evaluate(t) - tr.evaluate(tr.duration), axis=1) > 0.1
+    t_ref = t[np.nonzero(far)[0][-1] + 1]
+    assert t_ref - 0.02 <= s["flight_time"] <= t_ref + 0.2
     assert s["max_tracking_error"] < 0.1
     np.testing.assert_allclose(log.positions[-1], w.goal, atol=0.1)
     assert log.states.shape == (len(log.t), 17) and log.commands.shape == (len(log.t) - 1, 4)

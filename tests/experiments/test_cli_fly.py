@@ -38,11 +38,19 @@ def test_fly_bad_input_exits_2(capsys):
 
 
 def test_a_failed_flight_exits_1_with_strict_json(capsys):
-    # the report's hurdle experiment: a reduced margin at 2 m/s overshoots into the edge
-    assert main(["fly", "lab_maze_3", "--margin", "0.1", "--speed", "2", "--json"]) == 1
+    """The report's hurdle experiment, judged with the Crazyflie's physical radius (7 cm,
+    ``report_maze.HURDLE_RADIUS``; the course's 0.25 m would call any pass through the
+    0.48 m opening a contact): with a reduced margin the slow flight passes through it, the
+    one at 2 m/s overshoots into the edge."""
+    base = ["fly", "lab_maze_3", "--margin", "0.1", "--robot-radius", "0.07", "--json"]
+    assert main([*base, "--speed", "0.3"]) == 0
+    slow = json.loads(capsys.readouterr().out)
+    assert slow["success"] and 0.07 <= slow["min_clearance"] < 0.25
+    assert main([*base, "--speed", "2"]) == 1
     text = capsys.readouterr().out
     out = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
-    assert out["collided"] and out["flight_time"] is None and "NaN" not in text
+    assert out["collided"] and out["min_clearance"] < 0.07
+    assert out["flight_time"] is None and "NaN" not in text
 
 
 def test_an_optimised_flight_reports_its_ratio_to_the_bound(capsys):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from quadlab.experiments.cli import main
 from quadlab.trajopt.exports import read_crazyflie, read_csv
@@ -27,9 +28,17 @@ def test_trajectory_min_snap_exports(tmp_path, capsys):
     assert rc == 0
     s = json.loads(capsys.readouterr().out)
     assert {"duration", "segments", "generation_time", "peak_speed", "min_clearance"} <= s.keys()
-    # the smooth kinds report the time-optimal bound along their path (measured 2.2x at 1 m/s)
-    assert 1.5 < s["duration_over_bound"] < 4.0
+    # the smooth kinds report the time-optimal bound along their path (wiring here; the
+    # bound itself is checked against closed forms and toppra in test_phase_plane). It is
+    # never below the rest-to-rest bang-bang time of a straight line of the path's length
+    # under the same thrust, 2 sqrt(L / a_h) with a_h = sqrt(F^2 - g^2), nor above the
+    # trajectory's own duration (which flies within the limits)
     assert s["duration_over_bound"] == pytest.approx(s["duration"] / s["time_optimal_bound"])
+    tr = read_crazyflie(cf)
+    t = np.linspace(0.0, tr.duration, 20001)
+    length = np.linalg.norm(np.diff(tr.evaluate(t), axis=0), axis=1).sum()
+    a_h = np.sqrt((0.8 * 19.17) ** 2 - 9.81**2)
+    assert 2 * np.sqrt(length / a_h) <= s["time_optimal_bound"] < s["duration"]
     table = read_csv(csv)
     assert table[-1, 0] >= s["duration"] and len(table) >= 100 * s["duration"]
     assert read_crazyflie(cf).num_segments == s["segments"]

@@ -16,8 +16,12 @@ def test_every_planner_on_the_bundled_maze_with_a_seed(method):
     np.testing.assert_array_equal(r.path[0], w.start)
     np.testing.assert_array_equal(r.path[-1], w.goal)
     assert w.path_clearance(r.path) >= 0.25
-    # straight-line distance 4.2 m; the maze forces a detour, the grid A* path is 8.6 m
-    assert 4.2 < r.length < 12.0
+    # the maze forces a detour: A* with line-of-sight shortcuts, taut within the 0.11 m
+    # grid's corridor, is 7.69 m; the optimising planners come within 1.2 % below it (7.60 m),
+    # RRT-Connect (not optimising) 14 % above. Shorter than 0.97x would cut a corner the
+    # margin forbids, longer than 1.2x is a wandering path
+    ref = plan(w, shortcut=True).length
+    assert 0.97 * ref < r.length < 1.2 * ref
     assert r.expanded is None and r.info["seed"] == 11
 
 
