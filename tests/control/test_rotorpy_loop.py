@@ -36,6 +36,8 @@ def test_quadlab_controller_in_rotorpy_loop_matches_quadlab_simulator(leg):
     res = fly_in_rotorpy(tr, w, controller=SE3Controller(), sim_rate=200.0)
     theirs = res["state"]["x"]
     ours = simulate(tr, w, physics_rate=200.0, control_rate=200.0).positions
+    # both fly the whole horizon (a sample apart at most: RotorPy's last step)
+    assert abs(len(theirs) - len(ours)) <= 1
     n = min(len(theirs), len(ours))
     # same controller, same vehicle: the two simulators agree to integrator accuracy
     np.testing.assert_allclose(theirs[:n], ours[:n], atol=1e-4)
@@ -53,8 +55,8 @@ def test_rotorpy_default_controller_is_rotorpys_se3control(leg):
     ours = simulate(
         tr, w, controller=rotorpy_default_controller(), physics_rate=200.0, control_rate=200.0
     ).positions
+    assert abs(len(theirs) - len(ours)) <= 1  # the whole flight, not a prefix
     n = min(len(theirs), len(ours))
-    assert n > 0.9 * len(ours)
     np.testing.assert_allclose(theirs[:n], ours[:n], atol=1e-6)
 
 
@@ -71,7 +73,12 @@ def test_rotorpy_default_controller_matches_rotorpy_when_rotors_saturate():
     kw = {"physics_rate": 500.0, "control_rate": 500.0, "robot_radius": 0.0}
     ours = simulate(tr, w, controller=rotorpy_default_controller(), **kw)
     theirs = fly_in_rotorpy(tr, w, sim_rate=500.0, safety_margin=0.0)["state"]["x"]
-    n = min(len(theirs), len(ours.positions))
+    # RotorPy stops where the flight leaves the room (1.23 s in): quadlab's flight is there
+    # at the same sample too, so the compared prefix is the whole of RotorPy's flight
+    n = len(theirs)
+    assert n < len(ours.positions) and n * 0.002 > 1.0
+    assert not w.contains(theirs[-1:])[0] and not w.contains(ours.positions[n - 1 : n])[0]
+    assert w.contains(theirs[: n - 1]).all() and w.contains(ours.positions[: n - 1]).all()
     assert (ours.commands[:n] >= 2500.0 - 1e-9).any(axis=1).mean() > 0.05  # saturated
     np.testing.assert_allclose(theirs[:n], ours.positions[:n], atol=1e-6)
     # the priority mixer (quadlab's default) would fail that comparison: it flies

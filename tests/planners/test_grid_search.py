@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from quadlab.maps import bundled_names, load_world, world_from_dict
 from quadlab.planners import NoPathError, PlanningError, grid_search, plan
@@ -181,14 +181,17 @@ def random_worlds(draw):
 @settings(max_examples=40, deadline=None)
 @given(random_worlds(), st.sampled_from([0.1, 0.2]), st.sampled_from([0.0, 0.1, 0.25]))
 def test_random_worlds_paths_keep_margin_and_methods_agree(world, res, margin):
+    # examples without a path (both methods must agree on that) or with an endpoint too
+    # close to a block are discarded with assume(): if the search refused every example,
+    # hypothesis would find none to keep and fail the test (Unsatisfiable)
     try:
         a = grid_search(world, resolution=res, margin=margin)
     except NoPathError:
         with pytest.raises(NoPathError):
             grid_search(world, method="dijkstra", resolution=res, margin=margin)
-        return
+        assume(False)
     except PlanningError:
-        return  # start or goal inside an obstacle or too close to one for the grid
+        assume(False)  # start or goal inside an obstacle or too close to one for the grid
     d = grid_search(world, method="dijkstra", resolution=res, margin=margin)
     assert a.cost == pytest.approx(d.cost, rel=1e-9)
     assert world.path_clearance(a.path) >= margin

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from quadlab.maps import load_world, world_from_dict
 from quadlab.planners import NoPathError, PlanningError, plan
@@ -47,14 +47,17 @@ def _corner_clearance(box, world):
 @settings(max_examples=60, deadline=None)
 @given(box_worlds(), st.sampled_from([0.1, 0.25]))
 def test_a_corridor_never_contains_an_obstacle(world, margin):
+    # worlds without a path, and corridors refused with a clear error, are discarded with
+    # assume() (a wrong box is never allowed): if every example were refused, hypothesis
+    # would keep none and fail the test (Unsatisfiable)
     try:
         path = plan(world, resolution=0.2, margin=margin + 0.02, shortcut=True).path
     except (NoPathError, PlanningError):
-        return
+        assume(False)
     try:
         pts, boxes = build_corridor(world, path, margin)
     except TrajoptError:
-        return  # refused with a clear error is allowed; a wrong box is not
+        assume(False)
     assert len(boxes) == len(pts) - 1
     for a, b, box in zip(pts[:-1], pts[1:], boxes, strict=True):
         assert is_free(box, world, margin)
