@@ -13,7 +13,7 @@ from quadlab.trajopt import (
     min_snap,
     solve,
 )
-from quadlab.trajopt.basis import cost_hessian, to_real_coefficients
+from quadlab.trajopt.basis import to_real_coefficients
 
 
 def random_problem(seed: int, m: int = 8, order: int = 4) -> MinDerivativeProblem:
@@ -91,35 +91,48 @@ def test_continuity_up_to_2r_minus_2_and_interpolation(order):
         np.testing.assert_allclose(s(s.duration, k), 0.0, atol=1e-8)
 
 
-def test_random_feasible_perturbations_never_lower_the_cost():
-    p = random_problem(21, m=5, order=4)
-    sol = solve(p)
-    d, r = p.degree, p.order
-    h0 = cost_hessian(d, r)
-    rng = np.random.default_rng(0)
-    # feasible directions: degree-7 polynomials that vanish with their first 3 derivatives at
-    # both ends of one segment, i.e. s^4 (1 - s)^4, added to a segment
-    bump = np.polynomial.polynomial.polypow([0, 1], 4)
-    bump = np.polynomial.polynomial.polymul(bump, np.polynomial.polynomial.polypow([1, -1], 4))[:8]
-    assert len(bump) == 8
+def quadrature_cost(traj, r: int) -> float:
+    """The objective by its definition, independently of the QP's Hessian: the integral of
+    the squared r-th derivative over every segment, by 16-point Gauss-Legendre quadrature
+    (exact for the polynomial degrees here, <= 30)."""
+    x, wq = np.polynomial.legendre.leggauss(16)
+    total = 0.0
+    for a, b in zip(traj.breaks[:-1], traj.breaks[1:], strict=True):
+        t = a + (b - a) * (x + 1) / 2
+        total += (b - a) / 2 * float(np.sum(wq * np.sum(traj(t, r) ** 2, axis=1)))
+    return total
 
-    def cost(traj):
-        total = 0.0
-        for i, T in enumerate(traj.durations):
-            q = traj.coeffs[i, :, :3] * (T ** np.arange(d + 1))[:, None]
-            total += T ** (1 - 2 * r) * np.einsum("na,nm,ma->", q, h0, q)
-        return total
 
-    assert cost(sol.trajectory) == pytest.approx(sol.cost, rel=1e-9)
+@pytest.mark.parametrize("order", [1, 2, 3, 4, 6])
+def test_random_feasible_perturbations_never_lower_the_cost(order):
+    """The solution's cost is the integral of its squared r-th derivative (by quadrature),
+    and no feasible perturbation lowers it: a bump s^r (1 - s)^r on one segment (degree 2r,
+    one more than the solution's) keeps every waypoint and the continuity the cost needs
+    (derivatives below r), so the optimum over degree-(2r - 1) pieces, which is the optimum
+    over all such functions, must not be beaten by it."""
     from quadlab.trajopt import PiecewisePolynomial
 
+    p = random_problem(21 + order, m=5, order=order)
+    sol = solve(p)
+    r = p.order
+    assert quadrature_cost(sol.trajectory, r) == pytest.approx(sol.cost, rel=1e-9)
+    P = np.polynomial.polynomial
+    bump = P.polymul(P.polypow([0, 1], r), P.polypow([1, -1], r))
+    assert len(bump) == 2 * r + 1
+    padded = np.zeros((p.num_segments, 2 * r + 1, 4))
+    padded[:, : p.degree + 1, :] = sol.trajectory.coeffs
+    rng = np.random.default_rng(order)
     for _ in range(20):
         i = rng.integers(p.num_segments)
-        coeffs = sol.trajectory.coeffs.copy()
-        amp = rng.normal(0, 0.5, 3)
+        coeffs = padded.copy()
+        amp = np.append(rng.normal(0, 0.5, 3), 0.0)
         T = p.durations[i]
-        coeffs[i, :, :3] += to_real_coefficients(np.outer(bump, amp)[None], np.array([T]))[0]
-        assert cost(PiecewisePolynomial(sol.trajectory.breaks, coeffs)) >= sol.cost * (1 - 1e-12)
+        coeffs[i] += to_real_coefficients(np.outer(bump, amp)[None], np.array([T]))[0]
+        moved = PiecewisePolynomial(sol.trajectory.breaks, coeffs)
+        np.testing.assert_allclose(
+            moved(sol.trajectory.breaks), sol.trajectory(sol.trajectory.breaks), atol=1e-9
+        )
+        assert quadrature_cost(moved, r) >= sol.cost * (1 - 1e-12)
 
 
 def test_constant_velocity_is_the_r1_qp():
