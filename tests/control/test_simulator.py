@@ -111,11 +111,34 @@ def test_bad_simulation_input():
 
 
 def test_step_response_figures():
+    """The z step against the linear closed loop of the report's gains. Alone, e'' + Kd e' +
+    Kp e = 0 (Kp = 8.95, Kd = 5.41) rises (10-90 %) in 0.97 s, settles (2 %) in 1.58 s and
+    overshoots 0.13 %. The vehicle adds a first-order motor lag tau = 72 ms and the rotors'
+    induced drag c = 4 w_hover k_z / m = 0.18 1/s, so the linearised loop is
+    tau s^3 + (1 + tau c) s^2 + (Kd + c) s + Kp: 0.922 s, 1.756 s, no overshoot. The
+    simulated step (nonlinear, RK4) must match that within 2 %."""
+    from quadlab.control import CRAZYFLIE, report_gains
+    from scipy import signal
+
+    g, v = report_gains(), CRAZYFLIE
+    kp, kd = g.kp[2], g.kd[2]
+    tau, c = v.motor_time_constant, 4 * v.hover_rotor_speed * v.rotor_drag[2] / v.mass
+    t = np.linspace(0.0, 6.0, 60001)
+    plain = step_metrics(t, signal.step(signal.lti([kp], [1, kd, kp]), T=t)[1], 1.0, 0.0)
+    assert plain.rise_time == pytest.approx(0.97, abs=0.01)
+    assert plain.settling_time == pytest.approx(1.58, abs=0.01)
+    assert plain.overshoot == pytest.approx(0.0013, abs=1e-4)
+    den = [tau, 1 + tau * c, kd + c, kp]
+    model = step_metrics(t, signal.step(signal.lti([kp], den), T=t)[1], 1.0, 0.0)
     mz, _ = step_response("z", 0.5)
-    assert 0.8 < mz.rise_time < 1.05 and 1.5 < mz.settling_time < 2.0
-    assert mz.overshoot < 0.02 and mz.steady_state_error < 1e-3
+    assert mz.rise_time == pytest.approx(model.rise_time, rel=0.02)
+    assert mz.settling_time == pytest.approx(model.settling_time, rel=0.02)
+    assert mz.overshoot <= model.overshoot + 1e-3 and mz.steady_state_error < 1e-3
+    # x goes through the attitude loop as well: its lag delays the start and steepens the
+    # rise (0.65 s 10-90 %, behind the linear response at first, ahead of it by 0.8 s);
+    # not modelled here beyond settling within the same few seconds
     mx, _ = step_response("x", 0.5)
-    assert 0.5 < mx.rise_time < 0.8 and mx.overshoot < 0.02
+    assert mx.overshoot < 0.02 and mx.settling_time < 1.3 * model.settling_time
     t = np.linspace(0, 4, 401)
     y = 1 - np.exp(-3 * t)
     m = step_metrics(t, y, 1.0, 0.0)

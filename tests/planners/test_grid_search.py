@@ -196,3 +196,26 @@ def test_random_worlds_paths_keep_margin_and_methods_agree(world, res, margin):
     assert a.cost == pytest.approx(d.cost, rel=1e-9)
     assert world.path_clearance(a.path) >= margin
     assert world.path_clearance(d.path) >= margin
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["test_empty", "test_forest", "test_saw", "test_window_2020_proj1_2", "test_window_proj1_2"],
+)
+def test_astar_matches_the_courses_own_expected_path_length(shared_map, name):
+    """The course files carry the length of their reference solution's path at the file's
+    resolution and margin (``expected_path_length``). quadlab's A* at the same settings
+    comes within 2 %: both are 26-connected searches on the same grid, but quadlab judges a
+    voxel free by the exact clearance of its centre and joins the exact start and goal to
+    the grid, where the course's reference inflates the boxes over whole voxels and uses
+    voxel centres, which moves a path by less than a voxel per passage (measured: 7.878 vs
+    7.88, 20.484 vs 20.63, 11.451 vs 11.53, 31.389 vs 30.92 m)."""
+    import json
+
+    path = shared_map(f"{name}.json")
+    doc = json.loads(path.read_text())
+    w = load_world(path)
+    r = grid_search(w, resolution=doc["resolution"], margin=doc["margin"])
+    assert r.length == pytest.approx(doc["expected_path_length"], rel=0.02)
+    assert w.path_clearance(r.path) >= doc["margin"]
+
