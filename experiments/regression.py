@@ -3,7 +3,8 @@
 Default pipeline: A* on the 0.11 m grid, the map's own margin if its file carries one
 (course maps do) else 0.25 m, collision-safe minimum snap with optimised and scaled times,
 flown by the SE(3) controller with the same margin as the robot radius. A map regresses
-when it fails where the baseline succeeded, or flies more than TOLERANCE slower.
+when it fails where the baseline succeeded, flies more than TOLERANCE slower, or keeps
+more than CLEARANCE_TOLERANCE m less clearance than the baseline's flight did.
 
     python -m quadlab.experiments.regression --update tests/regression/baseline.json [MAPS...]
 """
@@ -21,10 +22,20 @@ from quadlab.maps import load_world
 from quadlab.maps.errors import QuadlabError
 
 TOLERANCE = 0.05
+CLEARANCE_TOLERANCE = 0.02
+"""m: a flight may keep this much less clearance than its baseline (the optimised trajectory
+keeps a 5 cm tracking allowance; losing 2 cm of it means the trajectory or the controller
+changed)."""
+
+
+BASELINE_KEYS = ("success", "flight_time", "min_clearance", "margin", "reason")
+"""What the baseline keeps of a row (the rest, duration and path length, is checked against
+independent figures in the tests)."""
 
 
 def fly_default(source: str) -> dict[str, Any]:
-    """Run the default pipeline on one map: {success, flight_time, min_clearance, margin, reason}."""
+    """Run the default pipeline on one map: {success, flight_time (s), min_clearance (m),
+    margin (m), reason, duration (s, of the trajectory), path_length (m, of the plan)}."""
     w = load_world(source)
     margin = w.margin if w.margin is not None else 0.25
     try:
@@ -37,6 +48,8 @@ def fly_default(source: str) -> dict[str, Any]:
             "min_clearance": None,
             "margin": margin,
             "reason": str(exc).splitlines()[0],
+            "duration": None,
+            "path_length": None,
         }
     s = log.summary()
     clear = s["min_clearance"] if s["min_clearance"] != float("inf") else None  # no obstacles
@@ -46,6 +59,8 @@ def fly_default(source: str) -> dict[str, Any]:
         "min_clearance": clear,
         "margin": margin,
         "reason": None if s["success"] else s["status"],
+        "duration": res.trajectory.duration,
+        "path_length": res.plan.length,
     }
 
 
@@ -55,6 +70,16 @@ def compare_to_baseline(name: str, got: dict[str, Any], base: dict[str, Any]) ->
         return f"{name}: succeeded in the baseline, now fails ({got['reason']})"
     if base["success"] and got["flight_time"] > base["flight_time"] * (1 + TOLERANCE):
         return f"{name}: flight time {got['flight_time']:.3f} s is more than {TOLERANCE:.0%} over the baseline {base['flight_time']:.3f} s"
+    if (
+        base["success"]
+        and base.get("min_clearance") is not None
+        and got["min_clearance"] is not None
+        and got["min_clearance"] < base["min_clearance"] - CLEARANCE_TOLERANCE
+    ):
+        return (
+            f"{name}: flown clearance {got['min_clearance']:.3f} m is more than "
+            f"{CLEARANCE_TOLERANCE * 100:.0f} cm below the baseline's {base['min_clearance']:.3f} m"
+        )
     return None
 
 
@@ -67,7 +92,7 @@ def main(argv: list[str] | None = None) -> None:
     doc = json.loads(path.read_text()) if path.exists() else {}
     for m in args.maps:
         key = Path(m).name if m.endswith(".json") else m
-        doc[key] = fly_default(m)
+        doc[key] = {k: v for k, v in fly_default(m).items() if k in BASELINE_KEYS}
         print(key, doc[key])
     path.write_text(json.dumps(dict(sorted(doc.items())), indent=1) + "\n")
 
