@@ -2,7 +2,10 @@
 
 * ``shared_dir``: the folder (skip when absent).
 * ``shared_map``: a function ``name -> Path`` that skips the test when the file is absent.
-* ``shared_map_path``: parametrises a test over every shared JSON map (52 of them).
+* ``shared_map_path``: parametrises a test over every shared JSON map (52 of them);
+  ``shared_route_path`` over those with a start and a goal (RotorPy's own worlds have none).
+* ``QUADLAB_SHARED_MAPS`` set to a folder that does not exist fails the run at once; only
+  the absence of ../shared (and of the variable) skips the shared-map cases.
 * ``no_firmware``: cffirmware made to fail to import, as on a machine without it.
 * ``firmware``: the Crazyflie firmware bindings (cffirmware); skipped only where
   ../shared has no firmware folder to install them from (there, a missing or broken
@@ -27,11 +30,27 @@ _ROOT = Path(__file__).resolve().parents[1]
 SHARED_MAPS = Path(os.environ.get("QUADLAB_SHARED_MAPS", _ROOT.parent / "shared" / "maps"))
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    named = os.environ.get("QUADLAB_SHARED_MAPS")
+    if named is not None and not Path(named).is_dir():
+        raise pytest.UsageError(f"QUADLAB_SHARED_MAPS={named!r} is not a folder")
+
+
+def _has_route(path: Path) -> bool:
+    import json
+
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    return isinstance(doc, dict) and doc.get("start") is not None and doc.get("goal") is not None
+
+
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
-    if "shared_map_path" in metafunc.fixturenames:
-        files = sorted(SHARED_MAPS.rglob("*.json")) if SHARED_MAPS.is_dir() else []
-        ids = [str(p.relative_to(SHARED_MAPS)) for p in files]
-        metafunc.parametrize("shared_map_path", files, ids=ids)
+    for name in ("shared_map_path", "shared_route_path"):
+        if name in metafunc.fixturenames:
+            files = sorted(SHARED_MAPS.rglob("*.json")) if SHARED_MAPS.is_dir() else []
+            if name == "shared_route_path":
+                files = [p for p in files if _has_route(p)]
+            ids = [str(p.relative_to(SHARED_MAPS)) for p in files]
+            metafunc.parametrize(name, files, ids=ids)
 
 
 @pytest.fixture

@@ -128,7 +128,6 @@ def test_bad_vehicle_and_step_input(tmp_path):
 
 @pytest.mark.parametrize("drag", [False, True])
 def test_matches_rotorpy_multirotor(drag):
-    pytest.importorskip("rotorpy")
     from quadlab.control.rotorpy_adapter import rotorpy_params, state_to_dict
     from rotorpy.vehicles.multirotor import Multirotor
 

@@ -9,7 +9,6 @@ from quadlab.maps import load_world
 from quadlab.planners import plan
 from quadlab.trajopt import min_snap
 
-pytest.importorskip("rotorpy")
 
 
 @pytest.fixture(scope="module")

@@ -106,6 +106,13 @@ def test_trackable_candidates_on_a_lab_leg():
     assert s["flight_over_bound"] == pytest.approx(again["flight_time"] / bound)
     assert 1.0 < s["flight_over_bound"] <= BOUND_RATIO  # within the bar preferred
     assert s["headroom"] in HEADROOM_WINDOWS
+    # the headline claim in the quick subset: RotorPy's own SE3Control in RotorPy's own
+    # simulator flies it keeping the margin inside the room
+    from quadlab.control.rotorpy_adapter import fly_in_rotorpy
+
+    x = fly_in_rotorpy(res.trajectory, w, sim_rate=500.0, safety_margin=0.0)["state"]["x"]
+    assert w.segment_clearance(x[:-1], x[1:]).min() >= 0.25
+    assert np.all(w.contains(x)) and np.linalg.norm(x[-1] - w.goal) < 0.1
 
 
 def test_bound_ratio_below_one_is_refused():
@@ -135,7 +142,6 @@ def test_trackable_trajectories_fly_safely_in_rotorpy_with_its_own_controller(sh
     RotorPy's SE3Control (default gains) flies it in RotorPy's simulator, inside the bounds,
     and when quadlab's controller flies it in quadlab's; the exact clearance of the flown
     polyline is judged."""
-    pytest.importorskip("rotorpy")
     from quadlab.control.rotorpy_adapter import fly_in_rotorpy
 
     w = load_world(shared_map(f"{name}.json"))

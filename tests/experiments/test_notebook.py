@@ -11,8 +11,8 @@ NOTEBOOK = Path(__file__).resolve().parents[2] / "experiments" / "notebooks" / "
 
 @pytest.mark.slow
 def test_quickstart_notebook_executes(tmp_path):
-    nbformat = pytest.importorskip("nbformat")
-    nbclient = pytest.importorskip("nbclient")
+    import nbformat
+    import nbclient
     nb = nbformat.read(NOTEBOOK, as_version=4)
     nbclient.NotebookClient(
         nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}

@@ -37,10 +37,8 @@ def test_astar_equals_dijkstra_on_bundled_maps(name):
         _assert_valid(w, r, w.start, w.goal, 0.25)
 
 
-def test_astar_equals_dijkstra_on_shared_maps(shared_map_path):
-    w = load_world(shared_map_path)
-    if w.start is None:
-        pytest.skip("map has no start/goal (RotorPy world)")
+def test_astar_equals_dijkstra_on_shared_maps(shared_route_path):
+    w = load_world(shared_route_path)
     try:
         a = grid_search(w, method="astar")
     except NoPathError:

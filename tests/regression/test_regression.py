@@ -19,22 +19,9 @@ from quadlab.experiments.regression import compare_to_baseline, fly_default
 from quadlab.maps import bundled_names
 
 BASELINE = json.loads((Path(__file__).parent / "baseline.json").read_text())
-SLOW = {
-    "test_over_under.json",
-    "test_window.json",
-    "test_window_2020_proj1_2.json",
-    "test_window_proj1_2.json",
-    "test_forest.json",
-}
-
-
-def _params():
-    for key in sorted(BASELINE):
-        marks = [pytest.mark.slow] if key in SLOW else []
-        yield pytest.param(key, marks=marks, id=key)
-
-
-@pytest.mark.parametrize("key", list(_params()))
+# every map runs in the quick subset too (the largest, test_over_under and test_forest,
+# take about half a second each)
+@pytest.mark.parametrize("key", sorted(BASELINE))
 def test_no_regression(key, shared_map):
     source = key if key in bundled_names() else str(shared_map(key))
     got = fly_default(source)

@@ -12,7 +12,6 @@ from quadlab.trajopt import ExportError, min_snap
 from quadlab.trajopt.cflib_adapter import upload_trajectory
 from quadlab.trajopt.exports import crazyflie_rows
 
-cflib = pytest.importorskip("cflib")  # a declared test dependency: see test_dependencies.py
 
 
 class FakeCrazyflie:

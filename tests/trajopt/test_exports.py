@@ -48,7 +48,7 @@ def test_csv_of_constant_velocity_ends_at_rest(tmp_path):
 
 
 def test_crazyflie_round_trip_through_cflib_poly4d(tmp_path):
-    mem = pytest.importorskip("cflib.crazyflie.mem")
+    import cflib.crazyflie.mem as mem
     tr = min_snap(WAYPOINTS, speed=1.0)
     f = tmp_path / "cf.csv"
     assert write_crazyflie(tr, f) == 4

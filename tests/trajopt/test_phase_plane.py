@@ -49,7 +49,6 @@ def test_never_above_a_trajectory_within_the_thrust_limit(curved):
 def test_tighter_than_toppra_outer_polytope(curved):
     """toppra relaxes the ball to 26 tangent planes, so its bound can only be lower (to its
     own discretisation error); measured 1.6 % lower here."""
-    pytest.importorskip("toppra")
     from quadlab.trajopt.topp import time_optimal_bound
 
     tr, lim = curved

@@ -7,7 +7,6 @@ import pytest
 from quadlab.trajopt import min_snap
 from quadlab.trajopt.limits import DynamicLimits, scale_to_limits
 
-pytest.importorskip("toppra")
 
 
 def test_straight_line_bound_matches_bang_bang():
