@@ -218,3 +218,28 @@ def test_problem_checks_input_at_construction(kwargs, words):
         MinDerivativeProblem(**args)
     with pytest.raises(TrajoptError, match="unknown backend"):
         solve(MinDerivativeProblem(np.array([[0, 0, 0], [1, 0, 0]], float), np.ones(1)), "gurobi")
+
+
+@pytest.mark.parametrize("backend", ["osqp", "cvxpy", "clarabel"])
+def test_an_infeasible_problem_is_a_solver_error_from_each_qp_backend(backend):
+    """Position at the first waypoint bounded 1-2 m away from it (the waypoint itself is an
+    equality): no trajectory exists, and each QP backend says so as a SolverError naming
+    itself and its status, never an unchecked result. (The closed form takes no
+    inequalities: it refuses them with a TrajoptError, tested above.)"""
+    from quadlab.trajopt import SolverError
+
+    p = random_problem(7, m=3, order=4)
+    x0 = p.waypoints[0, 0]
+    c = LinearConstraints(
+        np.array([0]),
+        np.array([0.0]),
+        np.array([0]),
+        np.array([[1.0, 0.0, 0.0]]),
+        np.array([x0 + 1.0]),
+        np.array([x0 + 2.0]),
+    )
+    bad = MinDerivativeProblem(p.waypoints, p.durations, 4, constraints=c)
+    name = {"osqp": "OSQP", "cvxpy": "cvxpy", "clarabel": "Clarabel"}[backend]
+    with pytest.raises(SolverError, match=rf"{name}.*(status|failed)") as info:
+        solve(bad, backend)
+    assert "\n" not in str(info.value)
