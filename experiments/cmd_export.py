@@ -120,6 +120,12 @@ def _export(args: argparse.Namespace) -> int:
         )
         trackable = trackable_names(args.trackable_by, optimized)
     out.mkdir(parents=True, exist_ok=True)
+    try:
+        fit = crazyflie_export(traj, world, args.margin, limits, out / "crazyflie.csv")
+        cf = {"file": "crazyflie.csv", **fit.as_dict()}
+    except ExportError as exc:  # exported without the Crazyflie file, not flown onboard
+        cf = {"file": None, "reason": str(exc)}
+        setups = {n: c for n, c in setups.items() if c.loop != "onboard"}
     logs = {n: fly(traj, world, c) for n, c in setups.items()}
     flights = {}
     for n, log in logs.items():
@@ -128,11 +134,6 @@ def _export(args: argparse.Namespace) -> int:
         f["keeps_margin"] = f["success"] and f["min_clearance"] >= args.margin
         flights[n] = {**f, **setups[n].describe()}
     write_csv(traj, out / "trajectory.csv")
-    try:
-        fit = crazyflie_export(traj, world, args.margin, limits, out / "crazyflie.csv")
-        cf = {"file": "crazyflie.csv", **fit.as_dict()}
-    except ExportError as exc:
-        cf = {"file": None, "reason": str(exc)}
     fig = flight_figure(world, path, traj, logs["report"], f"{world.name}: {kind} via {planner}")
     fig.savefig(out / "flight.png", dpi=110)
     doc = {
@@ -177,7 +178,7 @@ def _export(args: argparse.Namespace) -> int:
         + (
             f", {out}/crazyflie.csv ({cf['pieces']} pieces, {cf['bytes']} of {cf['memory_bytes']} bytes)"
             if cf["file"]
-            else f" (no Crazyflie file: {cf['reason']})"
+            else f" (no Crazyflie file, so not flown onboard: {cf['reason']})"
         )
         + "; flown in "
         + ", ".join(

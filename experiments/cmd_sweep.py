@@ -39,8 +39,10 @@ def _sweep(args: argparse.Namespace) -> int:
     from quadlab.experiments.sweep import run_sweep
 
     bar = tqdm(total=len(cfg.points()) * len(cfg.maps), unit="flight", file=sys.stderr)
-    rows = run_sweep(cfg, args.out, progress=lambda r: bar.update(1))
-    bar.close()
+    try:
+        rows = run_sweep(cfg, args.out, progress=lambda r: bar.update(1))
+    finally:  # the bar's line ends before any error is said
+        bar.close()
     ok = sum(r["success"] for r in rows)
     print(f"{cfg.name}: {ok}/{len(rows)} flights succeeded; rows in {args.out}/results.json")
     best = best_point(rows, cfg.maps)

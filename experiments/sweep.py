@@ -59,6 +59,10 @@ DISTURBANCE_KEYS = (
 DEFAULTS = {"margin": 0.25, "thrust_fraction": 0.8, "settling_time": 1.627, "seed": 0, "speed": 1.0}
 
 
+SCHEDULER_TIMEOUT = 10.0
+"""s to wait for a Dask scheduler to answer before the sweep is refused."""
+
+
 class SweepConfigError(QuadlabError, ValueError):
     """A sweep config that is malformed (the message names the file and the key)."""
 
@@ -259,7 +263,14 @@ def run_sweep(
     if config.engine == "dask":
         from distributed import Client, as_completed
 
-        with Client(config.scheduler) as client:
+        try:
+            client = Client(config.scheduler, timeout=SCHEDULER_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:  # unreachable or not an address
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise SweepConfigError(
+                f"scheduler: cannot connect to the Dask scheduler {config.scheduler!r} ({msg})"
+            ) from None
+        with client:
             for fut in as_completed(client.map(run_point, todo, pure=False)):
                 row = fut.result()
                 store.add(row)

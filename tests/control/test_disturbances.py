@@ -68,6 +68,7 @@ def test_each_measurement_noise_makes_the_flight_noisier(flight, field, small, l
     tr, calm = flight
     a = simulate(tr, disturbances=Disturbances(**{field: small}, seed=1))
     b = simulate(tr, disturbances=Disturbances(**{field: large}, seed=1))
+
     # the jitter of the flown path: second differences of position
     def jitter(log):
         return float(np.abs(np.diff(log.positions, 2, axis=0)).mean())

@@ -10,7 +10,6 @@ from quadlab.planners import plan
 from quadlab.trajopt import min_snap
 
 
-
 @pytest.fixture(scope="module")
 def leg():
     w = load_world("lab_maze_1")

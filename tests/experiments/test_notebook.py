@@ -11,8 +11,9 @@ NOTEBOOK = Path(__file__).resolve().parents[2] / "experiments" / "notebooks" / "
 
 @pytest.mark.slow
 def test_quickstart_notebook_executes(tmp_path):
-    import nbformat
     import nbclient
+    import nbformat
+
     nb = nbformat.read(NOTEBOOK, as_version=4)
     nbclient.NotebookClient(
         nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}

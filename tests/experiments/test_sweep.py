@@ -44,6 +44,7 @@ def test_local_sweep_resumes_and_finds_the_best_set(tmp_path):
 @pytest.mark.slow
 def test_dask_cluster_gives_the_same_rows(tmp_path):
     import distributed
+
     local = run_sweep(parse_config(SMALL), tmp_path / "local")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None

@@ -216,4 +216,3 @@ def test_astar_matches_the_courses_own_expected_path_length(shared_map, name):
     r = grid_search(w, resolution=doc["resolution"], margin=doc["margin"])
     assert r.length == pytest.approx(doc["expected_path_length"], rel=0.02)
     assert w.path_clearance(r.path) >= doc["margin"]
-

@@ -19,6 +19,8 @@ from quadlab.experiments.regression import compare_to_baseline, fly_default
 from quadlab.maps import bundled_names
 
 BASELINE = json.loads((Path(__file__).parent / "baseline.json").read_text())
+
+
 # every map runs in the quick subset too (the largest, test_over_under and test_forest,
 # take about half a second each)
 @pytest.mark.parametrize("key", sorted(BASELINE))

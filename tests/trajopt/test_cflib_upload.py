@@ -13,7 +13,6 @@ from quadlab.trajopt.cflib_adapter import upload_trajectory
 from quadlab.trajopt.exports import crazyflie_rows
 
 
-
 class FakeCrazyflie:
     """The parts of ``cflib.crazyflie.Crazyflie`` the upload uses (cflib's own ``Memory``
     and ``HighLevelCommander`` on it), over a fake link that answers the memory port like a

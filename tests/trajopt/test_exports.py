@@ -49,6 +49,7 @@ def test_csv_of_constant_velocity_ends_at_rest(tmp_path):
 
 def test_crazyflie_round_trip_through_cflib_poly4d(tmp_path):
     import cflib.crazyflie.mem as mem
+
     tr = min_snap(WAYPOINTS, speed=1.0)
     f = tmp_path / "cf.csv"
     assert write_crazyflie(tr, f) == 4

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from quadlab.trajopt import min_snap
 from quadlab.trajopt.limits import DynamicLimits, scale_to_limits
-
 
 
 def test_straight_line_bound_matches_bang_bang():
