@@ -57,8 +57,11 @@ def test_an_optimised_flight_reports_its_ratio_to_the_bound(capsys):
     args = ["fly", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
     assert main([*args, "--trackable-by", "none"]) == 0
     out = json.loads(capsys.readouterr().out)
+    # wiring (the bound is checked against closed forms in test_phase_plane): the flight's
+    # ratio to it, measured 1.45 (1.79 s over 1.24 s); a flight cannot beat the bound by
+    # more than the last 0.1 m it is allowed to miss, and the bar is 1.5
     assert out["flight_over_bound"] == pytest.approx(out["flight_time"] / out["time_optimal_bound"])
-    assert 1.0 < out["flight_over_bound"] < 2.0  # measured 1.45 (1.79 s over 1.24 s)
+    assert 1.0 < out["flight_over_bound"] <= 1.5
 
 
 LOOP_KEYS = KEYS | {"loop", "controller", "nan_outputs"}
