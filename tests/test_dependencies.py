@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-IMPORT_NAMES = {"python-fcl": "fcl", "dask[distributed]": "distributed", "ipykernel": "ipykernel"}
+IMPORT_NAMES = {"python-fcl": "fcl", "dask[distributed]": "distributed", "pytest-xdist": "xdist"}
 
 
 def _declared() -> list[str]:

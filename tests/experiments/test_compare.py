@@ -79,19 +79,19 @@ def test_compare_bad_names_exit_2(tmp_path, capsys, args):
 
 def test_export_writes_everything(tmp_path, capsys):
     out = tmp_path / "export"
-    assert main(["export", "lab_maze_1", "--kind", "min-snap-optimized", "--out", str(out)]) == 0
+    # the optimised trajectory without the trackable search (that search, flown in the lab's
+    # loops, is the default and is tested through ``quadlab trajectory``): the export flies
+    # it in every loop itself
+    args = ["export", "lab_maze_1", "--kind", "min-snap-optimized", "--trackable-by", "none"]
+    assert main([*args, "--out", str(out)]) == 0
     doc = json.loads((out / "export.json").read_text())
     assert {"settings", "margins", "limits", "software", "simulation", "crazyflie"} <= doc.keys()
-    # what the lab flies was flown first by both controllers and the lab's firmware loops
-    # (the default for optimised ones), and then again in every loop by the export
     from quadlab.control.firmware import firmware_available
     from quadlab.experiments.cmd_plan import LAB_LOOPS
     from quadlab.trajopt.exports import read_crazyflie
 
     loops = list(LAB_LOOPS) if firmware_available() else []
-    assert doc["settings"]["trackable_by"] == ["report", "rotorpy", *loops]
-    flights = doc["trajectory"]["tracking_flights"]
-    assert all(f["min_clearance"] >= 0.25 for f in flights.values())
+    assert doc["settings"]["trackable_by"] == []
     assert doc["flown_in"] == ["report", *loops]
     for name, f in doc["flights"].items():
         assert f["keeps_margin"] and not f["left_bounds"] and f["min_clearance"] >= 0.25, name
