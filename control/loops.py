@@ -41,6 +41,7 @@ from quadlab.control.simulator import (
     RUNAWAY_SPEED,
     FlightLog,
     finish_flight,
+    flight_horizon,
     reference_rows,
     simulate,
 )
@@ -243,12 +244,7 @@ def _fly_firmware(
     plant: Plant | None,
 ) -> FlightLog:
     t0 = time.perf_counter()
-    if not (np.isfinite(robot_radius) and robot_radius >= 0):
-        raise ControlError(f"robot_radius must be >= 0 m, got {robot_radius}")
-    duration = float(getattr(trajectory, "duration", 0.0))
-    tf = duration + settle_time if t_final is None else float(t_final)
-    if not (np.isfinite(tf) and tf > 0):
-        raise ControlError(f"t_final must be a positive number of s, got {tf}")
+    tf = flight_horizon(trajectory, t_final, settle_time, robot_radius)
     dt = 1.0 / FIRMWARE_RATE
     n = int(np.ceil(tf * FIRMWARE_RATE - 1e-9))
     times = np.arange(n + 1) * dt

@@ -162,6 +162,21 @@ def _first_contact(world: World, pos: np.ndarray, radius: float) -> tuple[float,
     return float(exact.min()), first
 
 
+def flight_horizon(
+    trajectory: Any, t_final: float | None, settle_time: float, robot_radius: float
+) -> float:
+    """The simulated horizon, s: ``t_final``, or the trajectory's duration plus
+    ``settle_time``; refuses a negative ``robot_radius`` (m) or a horizon that is not a
+    positive number."""
+    if not (np.isfinite(robot_radius) and robot_radius >= 0):
+        raise ControlError(f"robot_radius must be >= 0 m, got {robot_radius}")
+    duration = float(getattr(trajectory, "duration", 0.0))
+    tf = duration + settle_time if t_final is None else float(t_final)
+    if not (np.isfinite(tf) and tf > 0):
+        raise ControlError(f"t_final must be a positive number of s, got {tf}")
+    return tf
+
+
 def simulate(
     trajectory: Any,
     world: World | None = None,
@@ -218,12 +233,7 @@ def simulate(
             f"step size {dt:.4g} s (physics {physics_rate:g} Hz, control {control_rate:g} Hz) is too "
             f"large for dynamics with rates up to {fastest:.0f} 1/s: use 200 Hz or more"
         )
-    if not (np.isfinite(robot_radius) and robot_radius >= 0):
-        raise ControlError(f"robot_radius must be >= 0 m, got {robot_radius}")
-    duration = float(getattr(trajectory, "duration", 0.0))
-    tf = duration + settle_time if t_final is None else float(t_final)
-    if not (np.isfinite(tf) and tf > 0):
-        raise ControlError(f"t_final must be a positive number of s, got {tf}")
+    tf = flight_horizon(trajectory, t_final, settle_time, robot_radius)
     n = int(np.ceil(tf * control_rate - 1e-9))
     times = np.arange(n + 1) / control_rate
     refs = reference_rows(trajectory, times)

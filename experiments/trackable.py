@@ -112,6 +112,7 @@ def trackable_trajectory(
     # the candidates are searched with the direct loop's controllers (compiled, fast); the
     # firmware loops then fly the best few and slow them further where they need it
     controllers = {n: c for n, c in setups.items() if not c.uses_firmware} or setups
+    ranker = next(iter(controllers))  # the first named of them ranks the candidates
     t0 = time.perf_counter()
     best, failures, tried, choices = None, [], set(), []
     built: dict[tuple, tuple[PlanResult, SafeTrajectory] | Exception] = {}
@@ -164,7 +165,7 @@ def trackable_trajectory(
         except (NoPathError, TrajoptError, ControlError) as exc:  # none from this candidate
             failures.append(f"{cand}: {exc}")
             continue
-        settle = tracked.flights[names[0]]["flight_time"]
+        settle = tracked.flights[ranker]["flight_time"]
         ratio = settle / phase_plane_bound(tracked.trajectory, limits.thrust_accel)
         here = _Choice(
             cand, p, tracked, opts, settle, ratio, bound_ratio is not None and ratio > bound_ratio
@@ -179,7 +180,6 @@ def trackable_trajectory(
             f"no trackable trajectory for {', '.join(names)} keeping {margin:g} m; "
             + " | ".join(failures)
         )
-    names = tuple(setups)
     cand, p, tracked, opts, ratio = best.cand, best.plan, best.tracked, best.opts, best.ratio
     options = {
         "objective": f"min-{ORDERS[cand.order]}",
@@ -195,8 +195,8 @@ def trackable_trajectory(
             n: {k: f[k] for k in ("status", "flight_time", "min_clearance")}
             for n, f in tracked.flights.items()
         },
+        "tracking_setups": {n: c.describe() for n, c in setups.items()},
     }
-    options["tracking_setups"] = {n: c.describe() for n, c in setups.items()}
     kind = f"min-{ORDERS[cand.order]}-trackable"
     gen = time.perf_counter() - t0
     return TrajectoryResult(kind, p, tracked.trajectory, gen, tracked.margin_check, options, limits)

@@ -158,3 +158,17 @@ def test_trackable_trajectories_fly_safely_in_rotorpy_with_its_own_controller(sh
     # the issue's 1.5x: flight time over the time-optimal bound along the same path
     bound = phase_plane_bound(res.trajectory, AGGRESSIVE_LIMITS.thrust_accel)
     assert ours["flight_time"] / bound <= 1.5
+
+
+def test_trackable_in_a_firmware_loop_named_first(firmware):
+    """A firmware loop may come first in ``trackable_by``: the direct loop's controllers
+    rank the candidates, then every loop flies the best; planned against the firmware's
+    thrust ceiling (0.48 N for 30 g)."""
+    w = load_world("empty_room")
+    res = make_trajectory(w, "min-snap", optimize_time=True, trackable_by=("onboard:lee", "report"))
+    s = res.summary()
+    assert set(s["tracking_flights"]) == {"onboard:lee", "report"}
+    assert s["tracking_setups"]["onboard:lee"] == {"loop": "onboard", "controller": "lee"}
+    assert res.limits.max_thrust_accel == pytest.approx(0.48 / 0.030)
+    for name, f in s["tracking_flights"].items():
+        assert f["status"] == "completed", name
