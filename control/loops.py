@@ -166,13 +166,18 @@ def fly(
     settle_time: float = 3.0,
     robot_radius: float = 0.25,
     plant: Plant | None = None,
+    model: VehicleParams | None = None,
+    rate: float = 500.0,
 ) -> FlightLog:
     """Fly ``trajectory`` in the loop of ``setup`` (default: direct, report controller).
 
     Args: as ``simulator.simulate`` (the direct loop runs it at 500 Hz); the firmware loops
     tick at 1 kHz. ``onboard`` needs a PiecewisePolynomial (it is uploaded as pieces).
     ``plant``: firmware loops only, another simulator's dynamics stepped once a tick
-    (``rotorpy_adapter.RotorPyPlant``); default quadlab's compiled dynamics.
+    (``rotorpy_adapter.RotorPyPlant``); default quadlab's compiled dynamics. ``vehicle`` is
+    the true vehicle, ``model`` the one the controllers believe (default the same).
+    ``rate``: the direct loop's control and physics rate, Hz (the firmware loops tick at
+    1 kHz).
 
     Returns:
         The FlightLog; its ``info`` names the loop, controller and link, and for the
@@ -187,7 +192,9 @@ def fly(
             trajectory,
             world,
             vehicle=vehicle,
-            controller=ground_controller(setup.controller, vehicle),
+            controller=ground_controller(setup.controller, model or vehicle),
+            physics_rate=rate,
+            control_rate=rate,
             disturbances=disturbances,
             initial_state=initial_state,
             t_final=t_final,
@@ -207,6 +214,7 @@ def fly(
         settle_time,
         robot_radius,
         plant,
+        model or vehicle,
     )
 
 
@@ -242,6 +250,7 @@ def _fly_firmware(
     settle_time: float,
     robot_radius: float,
     plant: Plant | None,
+    model: VehicleParams,
 ) -> FlightLog:
     t0 = time.perf_counter()
     tf = flight_horizon(trajectory, t_final, settle_time, robot_radius)
@@ -268,7 +277,7 @@ def _fly_firmware(
     }
 
     onboard = setup.loop == "onboard"
-    fc = FirmwareController(setup.controller if onboard else setup.firmware_controller, vehicle)
+    fc = FirmwareController(setup.controller if onboard else setup.firmware_controller, model)
     hl_every = round(FIRMWARE_RATE / HL_COMMANDER_RATE)
     if onboard:
         rows, original = _onboard_rows(trajectory)
@@ -276,7 +285,7 @@ def _fly_firmware(
         planner.start(0.0)
         info.update(uploaded_pieces=len(rows), trajectory_pieces=original)
     else:
-        ground = ground_controller(setup.controller, vehicle)
+        ground = ground_controller(setup.controller, model)
         cvec = ground.vector
         send_every = max(1, round(FIRMWARE_RATE / setup.link.rate))
         delay = round(setup.link.latency * FIRMWARE_RATE)

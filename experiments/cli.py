@@ -2,7 +2,8 @@
 
 A typical session: check a map (maps), plan a path through it (plan), turn it into a
 trajectory and write it for the drone (trajectory), fly it in simulation in the loop the
-drone will use (fly), compare every planner and trajectory kind on many maps (compare,
+drone will use (fly), fly it across the scenario set of model errors, rates, latency, gusts
+and noise to see whether it is flight-ready (certify), compare every planner and trajectory kind on many maps (compare,
 sweep), and export what the lab uploads with a record of how it was made (export).
 
 Exit codes: 0 success; 1 a well-formed request without a solution (e.g. no path);
@@ -29,13 +30,14 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-COMPUTING = ("plan", "trajectory", "fly", "compare", "export", "sweep")
+COMPUTING = ("plan", "trajectory", "fly", "certify", "compare", "export", "sweep")
 """Commands that run the compiled kernels (compiled first, with a word, when not cached)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand registered."""
     from quadlab.experiments import (
+        cmd_certify,
         cmd_compare,
         cmd_export,
         cmd_fly,
@@ -57,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
         cmd_plan,
         cmd_trajectory,
         cmd_fly,
+        cmd_certify,
         cmd_compare,
         cmd_export,
         cmd_sweep,

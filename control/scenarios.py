@@ -1,0 +1,294 @@
+"""The scenario set a flight-ready trajectory must survive, and its runner.
+
+A scenario is one flight: a loop and controller (``loops.FlightSetup`` name), the direct
+loop's rate, the offboard link's latency, and a true vehicle that differs from the one the
+controllers believe (mass and thrust coefficient, motor time constant), with gusts and
+motion-capture noise, seeded. ``ScenarioSpec`` states the ranges; ``scenarios()`` draws
+from them: for every setup the nominal flight, each factor alone at both ends of its range,
+and ``samples`` flights with every factor drawn at once (gusts and noise on). A trajectory
+is flight-ready when every scenario completes, reaches the goal, keeps the margin from every
+obstacle and stays inside the room (``certify``).
+
+Latency acts on the offboard link only: the direct loop is the simulator's abstraction of
+a controller on the drone (the report's controller diverges past about 15 ms of
+measurement delay there, see tests/control/test_disturbances.py), and onboard the firmware
+reads its IMU without delay.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from quadlab.control.batch import simulate_batch
+from quadlab.control.disturbances import Disturbances
+from quadlab.control.errors import ControlError
+from quadlab.control.loops import FlightSetup, Link
+from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
+from quadlab.maps import World
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One flight of the set (SI units; ``mass_error`` and ``thrust_error`` are fractions
+    of the believed vehicle's, ``motor_time_constant`` the true vehicle's, s)."""
+
+    setup: str = "report"
+    rate: float = 500.0
+    latency: float = 0.0
+    mass_error: float = 0.0
+    thrust_error: float = 0.0
+    motor_time_constant: float = CRAZYFLIE.motor_time_constant
+    gust_std: float = 0.0
+    position_noise: float = 0.0
+    seed: int = 0
+
+    @property
+    def label(self) -> str:
+        """A short name: setup and what differs from nominal."""
+        parts = [self.setup]
+        if self.setup.startswith("direct") or ":" not in self.setup:
+            parts.append(f"{self.rate:g} Hz")
+        if self.latency:
+            parts.append(f"link {self.latency * 1e3:.0f} ms")
+        if self.mass_error:
+            parts.append(f"mass {self.mass_error:+.1%}")
+        if self.thrust_error:
+            parts.append(f"thrust {self.thrust_error:+.1%}")
+        if self.motor_time_constant != CRAZYFLIE.motor_time_constant:
+            parts.append(f"motor {self.motor_time_constant * 1e3:.0f} ms")
+        if self.gust_std or self.position_noise:
+            parts.append(f"gusts {self.gust_std:g} m/s, noise {self.position_noise * 1e3:g} mm")
+        return ", ".join(parts)
+
+    def job(self, trajectory: Any, world: World, model: VehicleParams) -> dict[str, Any]:
+        """The ``simulate_batch`` job of this scenario (contact radius 0: every flight has a
+        clearance)."""
+        setup = FlightSetup.parse(self.setup, Link(latency=self.latency))
+        true = model.with_changes(motor_time_constant=self.motor_time_constant)
+        dist = Disturbances(
+            mass_error=self.mass_error,
+            thrust_scale=(1.0 + self.thrust_error,) * 4,
+            gust_std=self.gust_std,
+            position_noise=self.position_noise,
+            seed=self.seed,
+        )
+        return {
+            "trajectory": trajectory,
+            "world": world,
+            "setup": setup,
+            "vehicle": true,
+            "model": model,
+            "disturbances": dist,
+            "rate": self.rate,
+            "robot_radius": 0.0,
+        }
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """Ranges of the scenario set.
+
+    Attributes:
+        setups: ``loop:controller`` names (``report``, ``rotorpy``, ``onboard:mellinger``...).
+        rates: direct-loop rates, Hz (the lowest and highest are the extremes).
+        max_latency: offboard link latency range [0, max], s.
+        mass_error, thrust_error: fractional ranges +-, of the believed vehicle's.
+        motor_time_constant: (low, high) of the true motor lag, s.
+        gust_std: m/s; position_noise: m (in the drawn scenarios).
+        samples: drawn scenarios per setup; seed: their seed.
+    """
+
+    setups: tuple[str, ...] = ("report", "rotorpy")
+    rates: tuple[float, ...] = (100.0, 500.0)
+    max_latency: float = 0.02
+    mass_error: float = 0.05
+    thrust_error: float = 0.05
+    motor_time_constant: tuple[float, float] = (0.03, 0.08)
+    gust_std: float = 0.3
+    position_noise: float = 0.002
+    samples: int = 4
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for n in self.setups:
+            FlightSetup.parse(n)  # names a loop and controller that exist
+        if not self.setups:
+            raise ControlError("scenarios.setups: expected at least one")
+        if not self.rates or not all(np.isfinite(r) and 100 <= r <= 1000 for r in self.rates):
+            raise ControlError(
+                f"scenarios.rates: expected rates in [100, 1000] Hz, got {self.rates}"
+            )
+        lo, hi = self.motor_time_constant
+        if not 0 < lo <= hi <= 0.5:
+            raise ControlError("scenarios.motor_time_constant: expected 0 < low <= high <= 0.5 s")
+        for f in ("max_latency", "mass_error", "thrust_error", "gust_std", "position_noise"):
+            v = getattr(self, f)
+            if not (np.isfinite(v) and 0 <= v < 1):
+                raise ControlError(f"scenarios.{f}: expected a number in [0, 1), got {v}")
+        if not (isinstance(self.samples, int) and self.samples >= 0):
+            raise ControlError(f"scenarios.samples: expected an integer >= 0, got {self.samples}")
+
+    @classmethod
+    def from_dict(cls, doc: Any, source: str = "<scenarios>") -> ScenarioSpec:
+        """From a JSON object whose keys are the fields; a typo is named."""
+        if not isinstance(doc, dict):
+            raise ControlError(f"{source}: expected a JSON object of scenario ranges")
+        known = {f.name for f in fields(cls)}
+        bad = sorted(set(doc) - known)
+        if bad:
+            raise ControlError(f"{source}: unknown key {bad[0]!r} (known: {sorted(known)})")
+        kw = {k: tuple(v) if isinstance(v, list) else v for k, v in doc.items()}
+        try:
+            return cls(**kw)
+        except (TypeError, ValueError) as exc:
+            raise ControlError(f"{source}: {exc}") from None
+        except ControlError as exc:
+            raise ControlError(f"{source}: {exc}") from None
+
+    @classmethod
+    def load(cls, path: str | Path) -> ScenarioSpec:
+        """From a JSON file."""
+        p = Path(path)
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ControlError(f"{p}: cannot read the scenario set ({exc})") from None
+        return cls.from_dict(doc, str(p))
+
+    def scenarios(self) -> list[Scenario]:
+        """Nominal, each factor alone at both ends, and ``samples`` drawn ones, per setup."""
+        out = []
+        rng = np.random.default_rng([self.seed, 7])
+        lo, hi = self.motor_time_constant
+        for s in self.setups:
+            offboard = FlightSetup.parse(s).loop == "offboard"
+            direct = FlightSetup.parse(s).loop == "direct"
+            nominal = Scenario(s, rate=max(self.rates))
+            out.append(nominal)
+            ends = [
+                {"mass_error": -self.mass_error},
+                {"mass_error": self.mass_error},
+                {"thrust_error": -self.thrust_error},
+                {"thrust_error": self.thrust_error},
+                {"motor_time_constant": lo},
+                {"motor_time_constant": hi},
+            ]
+            if direct:
+                ends.append({"rate": min(self.rates)})
+            if offboard:
+                ends.append({"latency": self.max_latency})
+            out += [_replace(nominal, e) for e in ends if _replace(nominal, e) != nominal]
+            for k in range(self.samples):
+                out.append(
+                    Scenario(
+                        s,
+                        rate=float(rng.choice(self.rates)) if direct else max(self.rates),
+                        latency=float(rng.uniform(0, self.max_latency)) if offboard else 0.0,
+                        mass_error=float(rng.uniform(-self.mass_error, self.mass_error)),
+                        thrust_error=float(rng.uniform(-self.thrust_error, self.thrust_error)),
+                        motor_time_constant=float(rng.uniform(lo, hi)),
+                        gust_std=self.gust_std,
+                        position_noise=self.position_noise,
+                        seed=self.seed * 1000 + k,
+                    )
+                )
+        return out
+
+
+def _replace(s: Scenario, changes: dict) -> Scenario:
+    return Scenario(**{**{f.name: getattr(s, f.name) for f in fields(s)}, **changes})
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    """A scenario's flight: status, flight time (s, nan if none), exact flown clearance (m),
+    whether it stayed inside the room and reached the goal."""
+
+    scenario: Scenario
+    status: str
+    flight_time: float
+    min_clearance: float
+    inside_room: bool
+    reached_goal: bool
+
+    def keeps(self, margin: float) -> bool:
+        """Completed, at the goal, inside the room and at least ``margin`` m from obstacles."""
+        return (
+            self.status == "completed"
+            and self.reached_goal
+            and self.inside_room
+            and self.min_clearance >= margin
+        )
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Every scenario's result against the margin."""
+
+    margin: float
+    results: list[ScenarioResult] = field(default_factory=list)
+
+    @property
+    def flight_ready(self) -> bool:
+        """Whether every scenario keeps the margin inside the room and reaches the goal."""
+        return bool(self.results) and all(r.keeps(self.margin) for r in self.results)
+
+    @property
+    def worst(self) -> ScenarioResult:
+        """A failing scenario if any (the closest), else the one with the least clearance."""
+        return min(self.results, key=lambda r: (r.keeps(self.margin), r.min_clearance))
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: verdict, worst scenario and every row."""
+
+        def row(r: ScenarioResult) -> dict[str, Any]:
+            return {
+                "scenario": r.scenario.label,
+                "status": r.status,
+                "flight_time": r.flight_time,
+                "min_clearance": r.min_clearance,
+                "inside_room": r.inside_room,
+                "reached_goal": r.reached_goal,
+                "keeps_margin": r.keeps(self.margin),
+            }
+
+        return {
+            "flight_ready": self.flight_ready,
+            "margin": self.margin,
+            "scenarios": len(self.results),
+            "worst": row(self.worst),
+            "rows": [row(r) for r in self.results],
+        }
+
+
+def certify(
+    trajectory: Any,
+    world: World,
+    spec: ScenarioSpec | None = None,
+    margin: float = 0.25,
+    *,
+    model: VehicleParams = CRAZYFLIE,
+    processes: int = 2,
+) -> Certificate:
+    """Fly ``trajectory`` in every scenario of ``spec`` (default ``ScenarioSpec()``) in
+    ``processes`` worker processes; returns the Certificate."""
+    if not (np.isfinite(margin) and margin >= 0):
+        raise ControlError(f"margin must be >= 0 m, got {margin}")
+    scen = (spec or ScenarioSpec()).scenarios()
+    logs = simulate_batch([s.job(trajectory, world, model) for s in scen], processes=processes)
+    results = [
+        ScenarioResult(
+            s,
+            log.status,
+            log.flight_time,
+            log.min_clearance,
+            bool(np.all(world.contains(log.positions))),
+            log.reached_goal,
+        )
+        for s, log in zip(scen, logs, strict=True)
+    ]
+    return Certificate(margin, results)
