@@ -3,7 +3,7 @@
 The numba kernels (clearance, grid search, closed-form QP, the simulation loop) are compiled
 on their first call after installation and cached beside their modules; later processes
 load them in well under a second. A first ``quadlab compare`` would otherwise sit silently
-for about 40 s on its first row (and each worker process would compile them again).
+for about 30-40 s on its first row (and each worker process would compile them again).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def warm_up(out: TextIO = sys.stderr) -> float:
     if kernels_cached():
         return 0.0
     print(
-        "quadlab: compiling its kernels (first run after installation, about 40 s; cached "
+        "quadlab: compiling its kernels (first run after installation, about 30 s; cached "
         "for later runs)...",
         file=out,
         flush=True,
