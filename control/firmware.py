@@ -24,7 +24,7 @@ identified Crazyflie 2.x motor curve (IMRCLab crazyflie-system-id, as Crazyswarm
 thrust g = 1.71479058e-9 pwm^2 + 8.80284482e-5 pwm - 0.221, ``sysid_thrust``) gives 0.127 N
 at full duty, so the compensated command is reachable up to 0.12 N with a charged battery:
 the collective ceiling of a firmware loop is 0.48 N, 16.0 m/s^2 for the 30 g vehicle
-(FIRMWARE_MAX_THRUST_ACCEL), not the 19.17 m/s^2 of the rotor-speed model. The thrust then
+(``firmware_max_thrust_accel``), not the 19.17 m/s^2 of the rotor-speed model. The thrust then
 reaches the rotors through the vehicle's first-order motor lag (rotor speed
 sqrt(thrust / k_thrust)).
 
@@ -59,6 +59,7 @@ HL_COMMANDER_RATE = 100.0
 PWM_MAX = 65535
 THRUST_MAX_PER_MOTOR = 0.12
 """N: thrust of a full (65535) power-distribution command per motor (firmware THRUST_MAX)."""
+_THRUST_PER_COUNT = THRUST_MAX_PER_MOTOR / PWM_MAX
 FIRMWARE_MAX_THRUST = 4 * THRUST_MAX_PER_MOTOR
 """N: collective thrust ceiling of every firmware loop (powerDistributionGetMaxThrust())."""
 ROTOR_MOTORS = (3, 0, 1, 2)
@@ -102,7 +103,7 @@ def firmware_max_thrust_accel(vehicle: VehicleParams) -> float:
 
 def motor_thrust(command: np.ndarray) -> np.ndarray:
     """Thrust (N) per motor of power-distribution commands (0..65535, battery compensated)."""
-    return np.asarray(command, dtype=float) * (THRUST_MAX_PER_MOTOR / PWM_MAX)
+    return np.asarray(command, dtype=float) * _THRUST_PER_COUNT
 
 
 def sysid_thrust(pwm: np.ndarray) -> np.ndarray:
@@ -110,7 +111,7 @@ def sysid_thrust(pwm: np.ndarray) -> np.ndarray:
     Crazyflie 2.x curve (IMRCLab crazyflie-system-id); 0.127 N at full duty."""
     p = np.asarray(pwm, dtype=float)
     grams = 1.71479058e-9 * p**2 + 8.80284482e-5 * p - 0.221
-    return np.maximum(grams, 0.0) * 9.81e-3
+    return np.maximum(grams, 0.0) * GRAVITY * 1e-3
 
 
 def _rpy_from_rotation(r: np.ndarray) -> tuple[float, float, float]:
@@ -174,11 +175,11 @@ class FirmwareController:
         st, sp = self.state, self.setpoint
         self._pos, self._vel = st.position, st.velocity
         self._quat, self._att = st.attitudeQuaternion, st.attitude
-        self._gyro, self._acc = self.sensors.gyro, self.sensors.acc
+        self._gyro = self.sensors.gyro
         self._sp_pos, self._sp_vel = sp.position, sp.velocity
         self._sp_acc, self._sp_jerk = sp.acceleration, sp.jerk
         self._sp_att, self._sp_rate = sp.attitude, sp.attitudeRate
-        self._sp_quat, self._mode = sp.attitudeQuaternion, sp.mode
+        self._mode = sp.mode
         # before its first output the motors hold the vehicle's weight (it starts in hover)
         self._last = np.full(4, vehicle.mass * GRAVITY / 4.0)
         self.nan_outputs = 0
@@ -264,8 +265,7 @@ class FirmwareController:
             return self._last
         fw.powerDistribution(c, self._uncapped)
         fw.powerDistributionCap(self._uncapped, self._pwm)
-        mo = self._motors
-        f = THRUST_MAX_PER_MOTOR / PWM_MAX
+        mo, f = self._motors, _THRUST_PER_COUNT
         cmd = (mo.m1 * f, mo.m2 * f, mo.m3 * f, mo.m4 * f)
         self._last = np.array([cmd[i] for i in ROTOR_MOTORS])
         return self._last

@@ -39,11 +39,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def default_spec():
     """The default scenario set: both direct-loop controllers, and the lab's firmware loops
     when the bindings are installed."""
-    from quadlab.control.firmware import firmware_available
     from quadlab.control.scenarios import ScenarioSpec
-    from quadlab.experiments.cmd_plan import LAB_LOOPS
+    from quadlab.experiments.cmd_plan import lab_loops
 
-    return ScenarioSpec(setups=("report", "rotorpy") + (LAB_LOOPS if firmware_available() else ()))
+    return ScenarioSpec(setups=("report", "rotorpy", *lab_loops()))
 
 
 def _certify(args: argparse.Namespace) -> int:

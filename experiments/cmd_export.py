@@ -77,10 +77,9 @@ def _export(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from quadlab.control import CRAZYFLIE, report_gains
-    from quadlab.control.firmware import firmware_available
     from quadlab.control.loops import fly
     from quadlab.control.tracking import tracking_controllers
-    from quadlab.experiments.cmd_plan import LAB_LOOPS
+    from quadlab.experiments.cmd_plan import lab_loops
     from quadlab.experiments.figures import flight_figure
     from quadlab.experiments.pipeline import loop_limits
     from quadlab.maps import load_world
@@ -90,7 +89,7 @@ def _export(args: argparse.Namespace) -> int:
     from quadlab.trajopt.verify import verify_trajectory
 
     out = Path(args.out)
-    loops = ("report",) + (LAB_LOOPS if firmware_available() else ())
+    loops = ("report", *lab_loops())
     setups = tracking_controllers(loops)
     if args.trajectory:  # a file made elsewhere: exported and flown as it is
         world = load_world(args.map)

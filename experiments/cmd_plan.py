@@ -65,17 +65,20 @@ firmware bindings are installed): uploaded and tracked by Mellinger or Lee, or t
 controller offboard at 100 Hz with 15 ms latency."""
 
 
+def lab_loops() -> tuple[str, ...]:
+    """LAB_LOOPS where the firmware bindings are installed, else none."""
+    from quadlab.control.firmware import firmware_available
+
+    return LAB_LOOPS if firmware_available() else ()
+
+
 def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
     """Flight setups for ``--trackable-by``: by default with ``--optimize-time`` quadlab's
     and RotorPy's controllers in the direct loop, and the LAB_LOOPS when cffirmware is
     installed (the trajectories the lab flies are checked by flying them); none for
     'none'."""
-    from quadlab.control.firmware import firmware_available
-
     if option is None:
-        if not optimize_time:
-            return ()
-        return ("report", "rotorpy") + (LAB_LOOPS if firmware_available() else ())
+        return ("report", "rotorpy", *lab_loops()) if optimize_time else ()
     if option.strip().lower() == "none":
         return ()
     return tuple(n.strip() for n in option.split(",") if n.strip())

@@ -34,18 +34,17 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import CRAZYFLIE
-from quadlab.control.loops import FlightSetup, Link, fly
+from quadlab.control.loops import fly
 from quadlab.control.simulator import FlightLog
+from quadlab.control.tracking import tracking_controllers
+from quadlab.experiments.cmd_plan import LAB_LOOPS
 from quadlab.experiments.results import strict_json
 from quadlab.maps import World, load_world
 from quadlab.trajopt.exports import read_trajectory
 
-LOOPS = {
-    "onboard:mellinger": FlightSetup("onboard", "mellinger"),
-    "onboard:lee": FlightSetup("onboard", "lee"),
-    "offboard:report": FlightSetup("offboard", "report", link=Link(rate=100.0, latency=0.015)),
-    "direct:report": FlightSetup("direct", "report"),
-}
+LOOPS = tracking_controllers((*LAB_LOOPS, "direct:report"))
+"""The lab's firmware loops (the offboard one through the lab's 100 Hz, 15 ms link) and
+the direct loop."""
 
 
 def _row(world: World, log: FlightLog) -> dict[str, Any]:

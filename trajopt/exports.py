@@ -46,12 +46,13 @@ def write_csv(traj: PiecewisePolynomial, path: str | Path, rate: float = 100.0) 
 
 
 def read_csv(path: str | Path) -> np.ndarray:
-    """(N, 18) table of an exchange CSV (checks the header)."""
-    with open(path, encoding="utf-8") as f:
-        header = f.readline().strip()
+    """(N, 18) table of an exchange CSV (checks the header and that every value is a finite
+    number)."""
+    path = Path(path)
+    header = _header(path)
     if header != CSV_HEADER:
         raise ExportError(f"{path}: not an exchange CSV (header {header!r})")
-    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return _table(path, len(CSV_HEADER.split(",")), "exchange CSV")
 
 
 def crazyflie_rows(traj: PiecewisePolynomial) -> np.ndarray:
@@ -160,10 +161,10 @@ def read_trajectory(path: str | Path) -> PiecewisePolynomial:
     path = Path(path)
     header = _header(path)
     if header == CSV_HEADER:
-        table = _table(path, len(CSV_HEADER.split(",")), "exchange CSV")
+        table = read_csv(path)
         try:
             return from_samples(table)
-        except ExportError as exc:
+        except ExportError as exc:  # the samples' times: name the file
             raise ExportError(f"{path}: {exc}") from None
     if header.replace(" ", "").lower() == crazyflie_header().lower():
         return read_crazyflie(path)
@@ -265,11 +266,6 @@ def _fit(traj: PiecewisePolynomial, breaks: np.ndarray, per_piece: int = 32) -> 
     q = sol.reshape(m, nc, 4)
     coeffs = q / (h[:, None, None] ** np.arange(nc)[None, :, None])
     return PiecewisePolynomial(breaks - breaks[0], coeffs)
-
-
-def _max_error(a: PiecewisePolynomial, b: PiecewisePolynomial) -> float:
-    t = np.linspace(0.0, a.duration, max(2, int(np.ceil(a.duration * 1000)) + 1))
-    return float(np.linalg.norm(a.evaluate(t) - b.evaluate(t), axis=1).max())
 
 
 def fit_crazyflie(
