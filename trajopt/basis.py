@@ -8,7 +8,7 @@ its k-th time derivative is ``T^-k d^k q / ds^k``. Matrices here are for s in [0
 from __future__ import annotations
 
 from functools import lru_cache
-from math import factorial
+from math import comb, factorial
 
 import numpy as np
 
@@ -75,3 +75,43 @@ def to_real_coefficients(q: np.ndarray, durations: np.ndarray) -> np.ndarray:
     n = np.arange(q.shape[1])
     scale = durations[:, None] ** (-n[None, :])
     return q * scale.reshape(scale.shape + (1,) * (q.ndim - 2))
+
+
+@lru_cache(maxsize=16)
+def bernstein_matrix(n: int) -> np.ndarray:
+    """(n+1, n+1) M with Bernstein coefficients = M @ monomial coefficients on [0, 1].
+
+    By the convex-hull property a degree-n polynomial on [0, 1] lies within the convex hull
+    of its Bernstein coefficients."""
+    m = np.zeros((n + 1, n + 1))
+    for k in range(n + 1):
+        for i in range(k + 1):
+            m[k, i] = comb(k, i) / comb(n, i)
+    m.flags.writeable = False
+    return m
+
+
+@lru_cache(maxsize=64)
+def control_point_matrix(degree: int, k: int, pieces: int) -> np.ndarray:
+    """(pieces * (degree - k + 1), degree + 1) C with ``C @ q`` the Bernstein coefficients
+    of ``d^k q / ds^k`` on each of ``pieces`` equal sub-intervals of [0, 1], stacked.
+
+    Every value of the k-th derivative on [0, 1] lies in the convex hull of the rows'
+    values on its sub-interval (rows ``j * (degree - k + 1)`` to ``(j + 1) * (degree - k + 1)``),
+    and the first and last rows are the values at s = 0 and s = 1."""
+    m = degree - k
+    deriv = np.zeros((m + 1, degree + 1))  # monomial coefficients of the k-th derivative
+    for n in range(k, degree + 1):
+        deriv[n - k, n] = falling(n, k)
+    h = 1.0 / pieces
+    blocks = []
+    for p in range(pieces):
+        a = p * h
+        shift = np.zeros((m + 1, m + 1))  # u-coefficients of r(a + h u) from r's
+        for n in range(m + 1):
+            for j in range(n + 1):
+                shift[j, n] = comb(n, j) * a ** (n - j) * h**j
+        blocks.append(bernstein_matrix(m) @ shift @ deriv)
+    c = np.vstack(blocks)
+    c.flags.writeable = False
+    return c

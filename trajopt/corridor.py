@@ -10,6 +10,8 @@ and are then grown face by face by the exact largest free step.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from quadlab.maps import World
 from quadlab.trajopt.errors import TrajoptError
@@ -110,3 +112,80 @@ def build_corridor(
     for a, b in zip(np.asarray(path[:-1], float), np.asarray(path[1:], float), strict=True):
         cover(a, b, 0)
     return np.array(pts), boxes
+
+
+def grow_corridor(
+    world: World,
+    path: np.ndarray,
+    margin: float,
+    *,
+    max_grow: float = 2.5,
+    spacing: float = 0.02,
+    overlap: float = 0.1,
+    max_boxes: int = 31,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(joins (S - 1, 3), boxes (S, 6)): few large free boxes covering ``path`` in order.
+
+    Walking along the path (resampled every ``spacing`` m), a box is grown from the
+    bounding box of the longest free stretch of path ahead of the current point (``grow_box``, exact, so it keeps ``margin`` from every obstacle and stays in the
+    room) and the walk goes on while the path stays inside it; the next box grows from the
+    point ``overlap`` m back along the path inside the last one, which is also the join
+    the optimiser starts from. A path of straight segments keeping more than ``margin``
+    gives boxes that each overlap the next (the join lies inside both).
+
+    Raises:
+        TrajoptError: a path point is not ``margin`` clear (naming it), or more than
+            ``max_boxes`` boxes would be needed.
+    """
+    pts = np.asarray(path, dtype=float)
+    dense = [pts[0]]
+    for a, b in itertools.pairwise(pts):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        dense += list(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    dense = np.array(dense)
+    clr = world.clearance(dense)
+    if clr.min() <= margin:
+        k = int(np.argmin(clr))
+        raise TrajoptError(
+            f"the path point {np.round(dense[k], 3).tolist()} is {clr[k]:.3f} m from an obstacle: a "
+            f"corridor keeping {margin:g} m needs a path clear by more (plan with a larger margin)"
+        )
+    back = max(1, round(overlap / spacing))
+    boxes: list[np.ndarray] = []
+    joins: list[np.ndarray] = []
+    i = 0
+    while True:
+        seed = _longest_free_chunk(dense, i, world, margin)
+        box = grow_box(seed, world, margin, max_grow, rounds=8)
+        inside = np.all((dense[i:] >= box[0::2] - 1e-9) & (dense[i:] <= box[1::2] + 1e-9), axis=1)
+        j = i + (int(np.argmin(inside)) - 1 if not inside.all() else len(inside) - 1)
+        boxes.append(box)
+        if j >= len(dense) - 1:
+            break
+        if len(boxes) >= max_boxes:
+            raise TrajoptError(
+                f"the path needs more than {max_boxes} corridor boxes (it stops near "
+                f"{np.round(dense[j], 3).tolist()})"
+            )
+        i = max(i + 1, j - back)
+        joins.append(dense[i])
+    return np.array(joins).reshape(-1, 3), np.array(boxes)
+
+
+def _longest_free_chunk(dense: np.ndarray, i: int, world: World, margin: float) -> np.ndarray:
+    """The (6,) bounding box of dense[i..k] for the largest k whose box is free (binary
+    search over k; dense[i] alone is free)."""
+
+    def bbox(k: int) -> np.ndarray:
+        b = np.empty(6)
+        b[0::2] = dense[i : k + 1].min(axis=0)
+        b[1::2] = dense[i : k + 1].max(axis=0)
+        return b
+
+    lo, hi = i, len(dense) - 1
+    if is_free(bbox(hi), world, margin):
+        return bbox(hi)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if is_free(bbox(mid), world, margin) else (lo, mid)
+    return bbox(lo)

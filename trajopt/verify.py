@@ -13,16 +13,8 @@ from math import comb
 
 import numpy as np
 from quadlab.maps import CollisionChecker, MarginCheck, World, check_samples
+from quadlab.trajopt.basis import bernstein_matrix
 from quadlab.trajopt.trajectory import PiecewisePolynomial
-
-
-def _bernstein_matrix(n: int) -> np.ndarray:
-    """(n+1, n+1) M with Bernstein coefficients = M @ monomial coefficients on [0, 1]."""
-    m = np.zeros((n + 1, n + 1))
-    for k in range(n + 1):
-        for i in range(k + 1):
-            m[k, i] = comb(k, i) / comb(n, i)
-    return m
 
 
 def speed_bound(traj: PiecewisePolynomial, pieces: int = 16) -> np.ndarray:
@@ -47,7 +39,7 @@ def speed_bound(traj: PiecewisePolynomial, pieces: int = 16) -> np.ndarray:
     shift = binom[None, None] * a[:, :, None, None] ** expo[None, None] * (k[None, :] <= k[:, None])
     shift = shift * h[:, None, None, None] ** k[None, None, None, :]
     u_coef = np.einsum("sjik,sia->sjka", shift, vel)  # (S, J, deg+1, 3)
-    bern = np.einsum("mk,sjka->sjma", _bernstein_matrix(deg), u_coef)
+    bern = np.einsum("mk,sjka->sjma", bernstein_matrix(deg), u_coef)
     per_axis = np.abs(bern).max(axis=2)  # (S, J, 3)
     return np.linalg.norm(per_axis, axis=2).max(axis=1)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
@@ -9,7 +11,7 @@ from hypothesis import strategies as st
 from quadlab.maps import load_world, world_from_dict
 from quadlab.planners import NoPathError, PlanningError, plan
 from quadlab.trajopt import TrajoptError
-from quadlab.trajopt.corridor import box_distance, build_corridor, grow_box, is_free
+from quadlab.trajopt.corridor import box_distance, build_corridor, grow_box, grow_corridor, is_free
 
 
 @st.composite
@@ -93,3 +95,57 @@ def test_the_hurdle_window_gets_a_corridor_only_with_a_small_margin():
         build_corridor(
             w, np.array([[1.0, -0.8, 0.74], [2.0, -0.8, 0.74]]), 0.25
         )  # through the opening
+
+
+@settings(max_examples=40, deadline=None)
+@given(box_worlds(), st.sampled_from([0.1, 0.25]))
+def test_a_grown_corridor_is_free_overlapping_and_covers_the_path(world, margin):
+    try:
+        path = plan(world, resolution=0.2, margin=margin + 0.05, shortcut=True).path
+        joins, boxes = grow_corridor(world, path, margin)
+    except (NoPathError, PlanningError, TrajoptError):
+        assume(False)
+    assert len(joins) == len(boxes) - 1
+    for box in boxes:
+        assert is_free(box, world, margin)
+        assert box_distance(box, world.obstacles).min(initial=np.inf) >= margin - 1e-9
+    for k, q in enumerate(joins):  # each join lies in the boxes it joins, with room around it
+        for box in boxes[k : k + 2]:
+            assert np.all(q >= box[0::2] - 1e-9) and np.all(q <= box[1::2] + 1e-9)
+        lo = np.maximum(boxes[k][0::2], boxes[k + 1][0::2])
+        hi = np.minimum(boxes[k][1::2], boxes[k + 1][1::2])
+        assert np.all(hi - lo > 0)
+    # every point of the path, 1 cm apart, lies in some box
+    pts = np.vstack(
+        [
+            a + (b - a) * s
+            for a, b in itertools.pairwise(path)
+            for s in np.linspace(0, 1, 101)[:, None]
+        ]
+    )
+    inside = np.any(
+        np.all(
+            (pts[:, None, :] >= boxes[None, :, 0::2] - 1e-9)
+            & (pts[:, None, :] <= boxes[None, :, 1::2] + 1e-9),
+            axis=2,
+        ),
+        axis=1,
+    )
+    assert inside.all()
+
+
+def test_a_grown_corridor_names_the_point_too_close():
+    world = load_world("lab_maze_1")
+    path = plan(world, margin=0.25, shortcut=True).path
+    clearance = world.clearance(path).min()  # the path's own points; between them it may be less
+    with pytest.raises(TrajoptError, match=r"path point \[.*\] is 0\.\d{3} m from an obstacle"):
+        grow_corridor(world, path, clearance + 0.01)
+
+
+def test_the_lab_maze_needs_few_large_boxes():
+    # planned 5 cm clear of the corridor's margin, the first lab leg is covered by at most
+    # 16 boxes (one piece each: the Crazyflie's 31 fit) whose smallest side is >= 0.1 m
+    world = load_world("lab_maze_1")
+    _joins, boxes = grow_corridor(world, plan(world, margin=0.30, shortcut=True).path, 0.25)
+    assert len(boxes) <= 16
+    assert np.min(boxes[:, 1::2] - boxes[:, 0::2]) >= 0.1

@@ -1,0 +1,169 @@
+"""The spatial-temporal corridor optimiser: its basis and MINCO map against independent
+computations, its problem's checks, and solved trajectories re-checked by the margin rule."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from quadlab.maps import load_world
+from quadlab.planners import plan
+from quadlab.trajopt import SolverError, TrajoptError
+from quadlab.trajopt.basis import control_point_matrix
+from quadlab.trajopt.corridor import grow_corridor
+from quadlab.trajopt.limits import DynamicLimits, check_limits
+from quadlab.trajopt.phase_plane import phase_plane_bound
+from quadlab.trajopt.qp.problem import MinDerivativeProblem
+from quadlab.trajopt.qp.solve import solve
+from quadlab.trajopt.spatiotemporal import (
+    CorridorProblem,
+    TrackingBudget,
+    check_solution,
+    solve_corridor,
+)
+from quadlab.trajopt.spatiotemporal.minco import minco_rhs, minco_system, snap_cost_matrix
+from quadlab.trajopt.verify import verify_trajectory
+
+LIMITS = DynamicLimits(thrust_fraction=0.8, max_tilt=1.047, max_speed=6.0, max_body_rate=30.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 9).flatmap(
+        lambda d: st.tuples(st.just(d), st.integers(0, d), st.integers(1, 4))
+    ),
+    st.integers(0, 2**31 - 1),
+)
+def test_control_points_hold_the_derivative_between_samples(shape, seed):
+    # the convex-hull property: on each sub-interval the k-th derivative stays within the
+    # range of its rows (1e-9 relative), and the first and last rows are its end values
+    degree, k, pieces = shape
+    q = np.random.default_rng(seed).normal(size=degree + 1)
+    rows = control_point_matrix(degree, k, pieces) @ q
+    dq = np.polynomial.polynomial.polyder(q, k) if k else q
+    n = degree - k + 1
+    tol = 1e-9 * (1 + np.abs(rows).max())
+    for j in range(pieces):
+        s = np.linspace(j / pieces, (j + 1) / pieces, 200)
+        v = np.polynomial.polynomial.polyval(s, dq)
+        cp = rows[j * n : (j + 1) * n]
+        assert v.min() >= cp.min() - tol and v.max() <= cp.max() + tol
+    assert rows[0] == pytest.approx(np.polynomial.polynomial.polyval(0.0, dq), abs=tol)
+    assert rows[-1] == pytest.approx(np.polynomial.polynomial.polyval(1.0, dq), abs=tol)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_minco_is_the_qp_layers_minimum_snap(seed):
+    # the MINCO system's solution is the unique minimum-snap trajectory through the joins:
+    # the QP layer's closed form gives the same coefficients (1e-7 m s^-n)
+    rng = np.random.default_rng(seed)
+    S = int(rng.integers(1, 7))
+    wps = np.cumsum(rng.normal(size=(S + 1, 3)), axis=0)
+    times = rng.uniform(0.3, 2.0, S)
+    ref = solve(MinDerivativeProblem(wps, times, 4)).trajectory.coeffs[:, :, :3]
+    M = np.array(ca.DM(ca.Function("M", [], [minco_system(ca.DM(times), S)])()["o0"]))
+    B = np.array(minco_rhs(wps[0], ca.DM(wps[1:-1]), wps[-1], S))
+    c = np.linalg.solve(M, B).reshape(S, 8, 3)
+    np.testing.assert_allclose(c, ref, atol=1e-7 * max(1.0, np.abs(ref).max()))
+
+
+def test_snap_cost_matrix_is_the_integral_of_snap_squared():
+    rng = np.random.default_rng(3)
+    c = rng.normal(size=8)
+    T = 0.7
+    H = np.array(ca.DM(snap_cost_matrix(ca.DM(T))))
+    snap = np.polynomial.polynomial.polyder(c, 4)
+    t = np.linspace(0, T, 20001)
+    integral = np.trapezoid(np.polynomial.polynomial.polyval(t, snap) ** 2, t)
+    assert c @ H @ c == pytest.approx(integral, rel=1e-6)
+
+
+def _lab_problem(budget: TrackingBudget | None = None, world: str = "window_wall"):
+    w = load_world(world)
+    path = plan(w, margin=0.30, shortcut=True).path
+    joins, boxes = grow_corridor(w, path, 0.25)
+    return w, joins, CorridorProblem(boxes, w.start, w.goal, LIMITS, budget or TrackingBudget())
+
+
+def test_a_solved_corridor_trajectory_keeps_every_constraint_for_all_t():
+    w, joins, problem = _lab_problem()
+    sol = solve_corridor(problem, joins=joins)
+    traj = sol.trajectory
+    assert check_solution(problem, traj, sol.budget) == ""
+    # independent checks: the margin rule (samples <= 1 cm apart, 2 cm walls cannot slip
+    # between them) and the dense limit check
+    assert verify_trajectory(w, traj, 0.25).ok
+    assert check_limits(traj, LIMITS).ok
+    np.testing.assert_allclose(traj.evaluate(0.0), w.start, atol=1e-9)
+    np.testing.assert_allclose(traj.evaluate(traj.duration), w.goal, atol=1e-9)
+    for k in (1, 2, 3):
+        assert np.abs(traj.evaluate(np.array([0.0, traj.duration]), k)).max() < 1e-6
+    # no trajectory along its own path beats that path's time-optimal bound (exact thrust
+    # ball), and the optimiser is not far from it
+    bound = phase_plane_bound(traj, LIMITS.thrust_accel)
+    assert bound <= traj.duration <= 2.5 * bound
+    assert traj.num_segments == problem.pieces <= 31
+
+
+def test_the_budget_is_kept_from_obstacles_too():
+    # 5 cm of budget floor: every box keeps 0.25 m, so the trajectory keeps 0.30 m
+    # (a point d inside a box is >= margin + d from anything the box keeps the margin from)
+    w, joins, problem = _lab_problem(TrackingBudget(floor=0.05))
+    sol = solve_corridor(problem, joins=joins)
+    assert sol.budget.min() >= 0.05 - 1e-12
+    assert verify_trajectory(w, sol.trajectory, 0.30).ok
+
+
+def test_an_infeasible_problem_is_a_solver_error_not_a_trajectory():
+    # pieces at most 0.05 s long cannot cross the room within the limits
+    w, joins, problem = _lab_problem()
+    tight = CorridorProblem(
+        problem.boxes, w.start, w.goal, LIMITS, max_duration=0.05, min_duration=0.01
+    )
+    with pytest.raises(SolverError, match="did not converge to a feasible trajectory: piece"):
+        solve_corridor(tight, joins=joins, max_iterations=200)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"boxes": np.zeros((2, 5))}, r"boxes: expected shape \(S, 6\)"),
+        (
+            {"boxes": np.array([[0, 1, 0, 1, 0, 1], [2, 3, 2, 3, 2, 3.0]])},
+            "boxes 0 and 1 do not overlap",
+        ),
+        ({"start": [np.nan, 0, 0]}, "start: expected a finite"),
+        (
+            {"budget": TrackingBudget(floor=0.6)},
+            r"box 0 .* thin: it cannot keep the tracking budget's 0\.600 m",
+        ),
+        (
+            {"start": [0.01, 0.5, 0.5], "budget": TrackingBudget(floor=0.05)},
+            r"the start \[0\.01, 0\.5, 0\.5\] is 0\.010 m from its corridor box's face",
+        ),
+        (
+            {"budget": TrackingBudget(extra=(0.1,))},
+            "budget.extra has 1 values for a corridor of 2 boxes",
+        ),
+        ({"weight": -1.0}, "weight must be >= 0"),
+    ],
+)
+def test_bad_problems_are_named(change, message):
+    kw = {
+        "boxes": np.array([[0, 1, 0, 1, 0, 1], [0.5, 2, 0, 1, 0, 1.0]]),
+        "start": [0.5, 0.5, 0.5],
+        "goal": [1.5, 0.5, 0.5],
+    }
+    kw.update(change)
+    with pytest.raises(TrajoptError, match=message):
+        CorridorProblem(**kw)
+
+
+@pytest.mark.parametrize(
+    "bad", [{"floor": -0.1}, {"jerk_gain": float("nan")}, {"extra": (0.1, -1)}]
+)
+def test_bad_budgets_are_named(bad):
+    with pytest.raises(TrajoptError, match="budget"):
+        TrackingBudget(**bad)

@@ -1,0 +1,62 @@
+"""The tracking budget: the clearance a trajectory keeps beyond the margin for the error its
+controller will make.
+
+A controller that follows its reference with a lag errs in position by about the lag's
+share of the reference's change of acceleration: for a position loop of natural frequency
+w_n whose acceleration lags by tau, the error is about (tau / w_n^2) |jerk|; a thrust or
+mass error of a fraction d leaves about d |a + g e_z| / w_n^2 until the integrator removes
+it. Gusts and motion-capture noise add a floor. So on piece i the trajectory keeps
+
+    e_i = floor + jerk_gain * J_i + accel_gain * A_i + extra_i
+
+from every face of its corridor box (obstacles and room walls alike), where J_i and A_i bound
+|jerk| and |acceleration| on piece i and the one before it (the error lags its cause). The
+optimiser trades them: where the box leaves room it may be aggressive, where it does not it
+spends time. ``extra`` is added per piece where a certificate finds the model short (the
+certify-and-tighten loop of issue 14, not built yet). The gains are not calibrated yet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from quadlab.trajopt.errors import TrajoptError
+
+
+@dataclass(frozen=True)
+class TrackingBudget:
+    """Predicted tracking error e = floor + jerk_gain |j| + accel_gain |a| (+ extra per piece).
+
+    Attributes:
+        floor: m, the error with no manoeuvre (gusts, noise, steady offsets).
+        jerk_gain: s^3, metres of error per m/s^3 of jerk (lag / w_n^2).
+        accel_gain: s^2, metres of error per m/s^2 of acceleration (model error / w_n^2).
+        extra: per-piece additions, m (empty: none); longer or shorter than the pieces is an
+            error at solve time.
+    """
+
+    floor: float = 0.0
+    jerk_gain: float = 0.0
+    accel_gain: float = 0.0
+    extra: tuple[float, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        for f in ("floor", "jerk_gain", "accel_gain"):
+            v = getattr(self, f)
+            if not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
+                raise TrajoptError(f"budget.{f} must be a number >= 0, got {v!r}")
+        ex = tuple(float(x) for x in self.extra)
+        if not all(np.isfinite(x) and x >= 0 for x in ex):
+            raise TrajoptError(f"budget.extra must be numbers >= 0 m, got {self.extra}")
+        object.__setattr__(self, "extra", ex)
+
+    def extras(self, pieces: int) -> np.ndarray:
+        """(pieces,) the per-piece additions, m."""
+        if not self.extra:
+            return np.zeros(pieces)
+        if len(self.extra) != pieces:
+            raise TrajoptError(
+                f"budget.extra has {len(self.extra)} values for a corridor of {pieces} boxes"
+            )
+        return np.array(self.extra)
