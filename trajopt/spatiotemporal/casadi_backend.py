@@ -227,7 +227,16 @@ def solve_corridor(
         )
     jb, ab = _bounds(traj)
     return CorridorSolution(
-        traj, T.copy(), budget, jb, ab, float(res.fun), iterations, time.perf_counter() - t0
+        traj,
+        T.copy(),
+        budget,
+        jb,
+        ab,
+        float(res.fun),
+        iterations,
+        time.perf_counter() - t0,
+        bool(res.success),
+        str(res.message),
     )
 
 

@@ -18,8 +18,11 @@ class CorridorSolution:
         budget: (S,) clearance kept from each box's faces, m (the tracking budget e_i).
         jerk_bound, accel_bound: (S,) the bounds J_i, A_i on |jerk| (m/s^3) and
             |acceleration| (m/s^2) on each piece.
-        objective: the optimal value (s). iterations: L-BFGS-B iterations over all penalty weights.
+        objective: the final value (s). iterations: L-BFGS-B iterations over all penalty weights.
         solve_time: s, building and solving.
+        converged: whether L-BFGS-B reported convergence at the last weight; message: what
+            it said. An unconverged solution is still checked (feasible) but may be far
+            from the optimum.
     """
 
     trajectory: PiecewisePolynomial
@@ -30,6 +33,8 @@ class CorridorSolution:
     objective: float
     iterations: int
     solve_time: float
+    converged: bool = False
+    message: str = ""
 
     def summary(self) -> dict:
         """JSON-ready figures."""
@@ -39,6 +44,8 @@ class CorridorSolution:
             "objective": self.objective,
             "iterations": self.iterations,
             "solve_time": self.solve_time,
+            "converged": self.converged,
+            "message": self.message,
             "max_budget": float(self.budget.max()),
             "min_budget": float(self.budget.min()),
         }
