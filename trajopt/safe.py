@@ -21,7 +21,6 @@ from quadlab.maps.clearance import points_clearance
 from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.generators import distance_over_speed, drop_repeated_points
 from quadlab.trajopt.limits import (
-    GRAVITY,
     DynamicLimits,
     LimitReport,
     check_limits,
@@ -29,7 +28,7 @@ from quadlab.trajopt.limits import (
 )
 from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solve import solve
-from quadlab.trajopt.time_allocation import optimize_times, trapezoidal_times
+from quadlab.trajopt.time_allocation import optimize_times, trapezoidal_times_within
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 from quadlab.trajopt.verify import verification_samples, verify_trajectory
 
@@ -89,8 +88,7 @@ def _times(
 ) -> np.ndarray:
     if allocation == "distance":
         return distance_over_speed(wps, speed)
-    a_max = np.sqrt(max(limits.thrust_accel**2 - GRAVITY**2, 1e-6))
-    trap = trapezoidal_times(wps, limits.max_speed, a_max)
+    trap = trapezoidal_times_within(wps, limits)
     return trap if allocation == "trapezoidal" else optimize_times(wps, trap, weight, r)
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from quadlab.trajopt.basis import endpoint_hessian, falling
 from quadlab.trajopt.errors import TrajoptError
+from quadlab.trajopt.limits import GRAVITY, DynamicLimits
 from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solve import solve
 from quadlab.trajopt.trajectory import PiecewisePolynomial
@@ -31,6 +32,13 @@ def trapezoidal_times(waypoints: np.ndarray, max_speed: float, max_accel: float)
     return np.where(
         d >= d_ramp, d / max_speed + max_speed / max_accel, 2.0 * np.sqrt(d / max_accel)
     )
+
+
+def trapezoidal_times_within(waypoints: np.ndarray, limits: DynamicLimits) -> np.ndarray:
+    """``trapezoidal_times`` at the limits' speed and the horizontal acceleration their
+    thrust leaves beside the weight, sqrt(thrust_accel^2 - g^2) (m/s^2)."""
+    a_max = np.sqrt(max(limits.thrust_accel**2 - GRAVITY**2, 1e-6))
+    return trapezoidal_times(waypoints, limits.max_speed, a_max)
 
 
 def endpoint_derivatives(traj: PiecewisePolynomial, r: int) -> np.ndarray:

@@ -9,11 +9,9 @@ clearance >= margin + spacing / 2 (checked with fcl spheres), so no wall can sli
 
 from __future__ import annotations
 
-from math import comb
-
 import numpy as np
 from quadlab.maps import CollisionChecker, MarginCheck, World, check_samples
-from quadlab.trajopt.basis import bernstein_matrix
+from quadlab.trajopt.basis import control_point_matrix
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 
@@ -27,20 +25,11 @@ def speed_bound(traj: PiecewisePolynomial, pieces: int = 16) -> np.ndarray:
     d = traj.degree
     if d == 0:
         return np.zeros(traj.num_segments)
-    n = np.arange(1, d + 1)
-    vel = traj.coeffs[:, 1:, :3] * n[None, :, None]  # (S, d, 3): powers 0..d-1 of local t
-    h = traj.durations / pieces  # (S,)
-    a = h[:, None] * np.arange(pieces)[None, :]  # (S, J) piece starts
-    deg = d - 1
-    k = np.arange(deg + 1)
-    binom = np.array([[comb(int(i), int(j)) for j in k] for i in k], dtype=float)  # C(i, j)
-    # coefficient of u^j of v(a + h u) = sum_i v_i C(i, j) a^(i - j) h^j
-    expo = np.clip(k[:, None] - k[None, :], 0, None)
-    shift = binom[None, None] * a[:, :, None, None] ** expo[None, None] * (k[None, :] <= k[:, None])
-    shift = shift * h[:, None, None, None] ** k[None, None, None, :]
-    u_coef = np.einsum("sjik,sia->sjka", shift, vel)  # (S, J, deg+1, 3)
-    bern = np.einsum("mk,sjka->sjma", bernstein_matrix(deg), u_coef)
-    per_axis = np.abs(bern).max(axis=2)  # (S, J, 3)
+    T = traj.durations[:, None, None]
+    q = traj.coeffs[:, :, :3] * T ** np.arange(d + 1)[None, :, None]  # normalised time
+    # Bernstein coefficients of the velocity on each sub-interval: (S, pieces, d, 3)
+    bern = np.einsum("mn,snk->smk", control_point_matrix(d, 1, pieces), q) / T
+    per_axis = np.abs(bern.reshape(traj.num_segments, pieces, d, 3)).max(axis=2)
     return np.linalg.norm(per_axis, axis=2).max(axis=1)
 
 

@@ -16,13 +16,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from quadlab.trajopt.basis import bernstein_matrix, falling
+from quadlab.trajopt.basis import control_point_matrix
 from quadlab.trajopt.errors import SolverError
 from quadlab.trajopt.limits import GRAVITY
 from quadlab.trajopt.spatiotemporal.minco import DEGREE, minco_rhs, minco_system, snap_cost_matrix
 from quadlab.trajopt.spatiotemporal.problem import CorridorProblem
 from quadlab.trajopt.spatiotemporal.solution import CorridorSolution
-from quadlab.trajopt.time_allocation import trapezoidal_times
+from quadlab.trajopt.time_allocation import trapezoidal_times_within
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 TIGHTENING = 0.01
@@ -35,28 +35,10 @@ SMOOTH_MAX = 4
 """The p of the p-norm that bounds a piece's largest |jerk|^2 and |a|^2 from above."""
 
 
-def _differences(k: int) -> np.ndarray:
-    """(8 - k, 8): the k-th derivative's Bernstein coefficients (normalised time) from a
-    degree-7 piece's: falling(7, k) times the k-th forward difference."""
-    d = np.eye(DEGREE + 1)
-    for _ in range(k):
-        d = d[1:] - d[:-1]
-    return falling(DEGREE, k) * d
-
-
-def _overlaps(problem: CorridorProblem) -> tuple[np.ndarray, np.ndarray]:
-    b = problem.boxes
-    lo = np.maximum(b[:-1, 0::2], b[1:, 0::2])
-    hi = np.minimum(b[:-1, 1::2], b[1:, 1::2])
-    return lo, hi
-
-
-def _control_points(c, T):
-    """Bernstein coefficients (8, 3) of one piece's real coefficients c (8, 3)."""
-    import casadi as ca
-
-    scale = ca.vertcat(*[T**n for n in range(DEGREE + 1)])
-    return ca.DM(bernstein_matrix(DEGREE)) @ (c * ca.repmat(scale, 1, 3))
+def _points(k: int) -> np.ndarray:
+    """(8 - k, 8): Bernstein coefficients of the k-th derivative (normalised time) from a
+    degree-7 piece's normalised coefficients (``basis.control_point_matrix``)."""
+    return control_point_matrix(DEGREE, k, 1)
 
 
 def _piece_terms(problem: CorridorProblem, i: int, c, T, prev):
@@ -71,10 +53,11 @@ def _piece_terms(problem: CorridorProblem, i: int, c, T, prev):
     tan2 = np.tan(lim.max_tilt) ** 2 * tight
     floor_z = problem.vertical_floor / tight
     jmax = lim.max_body_rate * problem.vertical_floor * tight
-    b = _control_points(c, T)
-    vel = ca.DM(_differences(1)) @ b / T
-    acc = ca.DM(_differences(2)) @ b / T**2
-    jerk = ca.DM(_differences(3)) @ b / T**3
+    q = c * ca.repmat(ca.vertcat(*[T**n for n in range(DEGREE + 1)]), 1, 3)  # normalised
+    b = ca.DM(_points(0)) @ q
+    vel = ca.DM(_points(1)) @ q / T
+    acc = ca.DM(_points(2)) @ q / T**2
+    jerk = ca.DM(_points(3)) @ q / T**3
     fz = acc[:, 2] + GRAVITY
     a2 = ca.sum2(acc**2)
     j2 = ca.sum2(jerk**2)
@@ -123,12 +106,10 @@ def _initial(problem: CorridorProblem, joins: np.ndarray | None) -> tuple[np.nda
     """(joins (S-1, 3), durations (S,)) to start from: the given joins (clipped into the
     overlaps) or the overlaps' centres; trapezoidal times at the limits' speed and
     acceleration."""
-    lo, hi = _overlaps(problem)
+    lo, hi = problem.overlaps
     q = 0.5 * (lo + hi) if joins is None else np.clip(joins, lo, hi)
     wps = np.vstack([problem.start, q, problem.goal])
-    lim = problem.limits
-    a_max = np.sqrt(max(lim.thrust_accel**2 - GRAVITY**2, 1e-6))
-    T = 1.5 * trapezoidal_times(wps, lim.max_speed, a_max)
+    T = 1.5 * trapezoidal_times_within(wps, problem.limits)
     return q, np.clip(T, problem.min_duration, problem.max_duration)
 
 
@@ -142,7 +123,7 @@ def solve_corridor(
 
     Args:
         problem: the CorridorProblem.
-        joins: (S - 1, 3) joins to start from (e.g. ``build_corridor``'s waypoints), or None
+        joins: (S - 1, 3) joins to start from (e.g. ``corridor.grow_corridor``'s), or None
             for the overlaps' centres.
         max_iterations: L-BFGS-B iterations per penalty weight.
 
@@ -166,18 +147,16 @@ def solve_corridor(
     cost = 0
     pen = 0
     prev = None
-    viols = []
     budgets = []
     for i in range(S):
         ci = csx[8 * i : 8 * i + 8, :]
         Hi = snap_cost_matrix(Tsx[i])
         cost += Tsx[i] + p.weight * ca.sum1(ca.sum2(ci * (Hi @ ci)))
         v, prev, e = _piece_terms(p, i, ci, Tsx[i], prev)
-        viols.append(v)
         budgets.append(e)
         pen += ca.sum1(ca.fmax(v, 0) ** 3)
     fObj = ca.Function("obj", [csx, Tsx, wsx], [cost + wsx * pen])
-    fViol = ca.Function("viol", [csx, Tsx], [ca.vertcat(*viols), ca.vertcat(*budgets)])
+    fBudget = ca.Function("budget", [csx, Tsx], [ca.vertcat(*budgets)])
     qz = ca.reshape(z[:nq], S - 1, 3) if S > 1 else ca.MX.zeros(0, 3)
     Tz = z[nq:]
     cz = ca.solve(fM(Tz), fB(qz) if S > 1 else fB(ca.DM.zeros(0, 3)))
@@ -188,7 +167,7 @@ def solve_corridor(
 
     q0, T0 = _initial(p, joins)
     x = np.concatenate([q0.ravel(order="F"), T0])
-    lo, hi = _overlaps(p)
+    lo, hi = p.overlaps
     bounds = [(a, b) for a, b in zip(lo.ravel(order="F"), hi.ravel(order="F"), strict=True)]
     bounds += [(p.min_duration, p.max_duration)] * S
     iterations = 0
@@ -218,8 +197,7 @@ def solve_corridor(
     coeffs = np.zeros((S, DEGREE + 1, 4))
     coeffs[:, :, :3] = c.reshape(S, DEGREE + 1, 3)
     traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(T)]), coeffs)
-    _, budget = fViol(c, T)
-    budget = np.asarray(budget).ravel()
+    budget = np.asarray(fBudget(c, T)).ravel()
     check = check_solution(p, traj, budget)
     if check:
         raise SolverError(
@@ -240,20 +218,19 @@ def solve_corridor(
     )
 
 
+def _derivative_points(traj: PiecewisePolynomial, k: int) -> np.ndarray:
+    """(S, 8 - k, 3) Bernstein coefficients of each piece's k-th derivative (real time)."""
+    n = np.arange(DEGREE + 1)
+    T = traj.durations[:, None, None]
+    q = traj.coeffs[:, :, :3] * T ** n[None, :, None]
+    return np.einsum("mn,snk->smk", _points(k), q) / T**k
+
+
 def _bounds(traj: PiecewisePolynomial) -> tuple[np.ndarray, np.ndarray]:
     """(S,) each piece's largest |jerk| and |acceleration| Bernstein coefficient."""
-    bern = _bernstein(traj)
-    T = traj.durations[:, None]
-    jerk = np.linalg.norm(np.einsum("mn,snk->smk", _differences(3), bern), axis=2) / T**3
-    acc = np.linalg.norm(np.einsum("mn,snk->smk", _differences(2), bern), axis=2) / T**2
+    jerk = np.linalg.norm(_derivative_points(traj, 3), axis=2)
+    acc = np.linalg.norm(_derivative_points(traj, 2), axis=2)
     return jerk.max(axis=1), acc.max(axis=1)
-
-
-def _bernstein(traj: PiecewisePolynomial) -> np.ndarray:
-    """(S, 8, 3) Bernstein coefficients of each piece in normalised time."""
-    n = np.arange(DEGREE + 1)
-    q = traj.coeffs[:, :, :3] * traj.durations[:, None, None] ** n[None, :, None]
-    return np.einsum("mn,snk->smk", bernstein_matrix(DEGREE), q)
 
 
 def check_solution(problem: CorridorProblem, traj: PiecewisePolynomial, budget: np.ndarray) -> str:
@@ -261,11 +238,7 @@ def check_solution(problem: CorridorProblem, traj: PiecewisePolynomial, budget: 
     Bernstein coefficients against the true limits and the boxes shrunk by ``budget``),
     else the first broken one with its piece."""
     lim = problem.limits
-    bern = _bernstein(traj)
-    T = traj.durations[:, None]
-    vel = np.einsum("mn,snk->smk", _differences(1), bern) / T[..., None]
-    acc = np.einsum("mn,snk->smk", _differences(2), bern) / T[..., None] ** 2
-    jerk = np.einsum("mn,snk->smk", _differences(3), bern) / T[..., None] ** 3
+    bern, vel, acc, jerk = (_derivative_points(traj, k) for k in range(4))
     f = acc + np.array([0.0, 0.0, GRAVITY])
     tol = 1e-9
     for i in range(problem.pieces):

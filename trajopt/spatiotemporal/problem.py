@@ -62,8 +62,7 @@ class CorridorProblem:
             raise TrajoptError(f"weight must be >= 0, got {self.weight}")
         if not 0 < self.min_duration < self.max_duration:
             raise TrajoptError("durations: expected 0 < min_duration < max_duration")
-        lo = np.maximum(b[:-1, 0::2], b[1:, 0::2])
-        hi = np.minimum(b[:-1, 1::2], b[1:, 1::2])
+        lo, hi = _overlaps(b)
         gap = np.where(np.any(hi - lo <= 0, axis=1))[0]
         if len(gap):
             raise TrajoptError(f"boxes {gap[0]} and {gap[0] + 1} do not overlap: no corridor")
@@ -96,7 +95,18 @@ class CorridorProblem:
         return len(self.boxes)
 
     @property
+    def overlaps(self) -> tuple[np.ndarray, np.ndarray]:
+        """((S - 1, 3), (S - 1, 3)) lower and upper corners of consecutive boxes' overlaps, m."""
+        return _overlaps(self.boxes)
+
+    @property
     def vertical_floor(self) -> float:
         """Least vertical thrust per unit mass, m/s^2: the limits' least thrust or half the
         weight, whichever is more (no free-fall dives; it also bounds the body rate)."""
         return max(self.limits.min_thrust_fraction * self.limits.max_thrust_accel, 0.5 * GRAVITY)
+
+
+def _overlaps(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.maximum(boxes[:-1, 0::2], boxes[1:, 0::2]), np.minimum(
+        boxes[:-1, 1::2], boxes[1:, 1::2]
+    )
