@@ -203,10 +203,11 @@ def _replace(s: Scenario, changes: dict) -> Scenario:
     return Scenario(**{**{f.name: getattr(s, f.name) for f in fields(s)}, **changes})
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ScenarioResult:
     """A scenario's flight: status, flight time (s, nan if none), exact flown clearance (m),
-    whether it stayed inside the room and reached the goal."""
+    whether it stayed inside the room and reached the goal, and the flown samples (``t``
+    (N,) s, ``positions`` (N, 3) m) for locating a shortfall."""
 
     scenario: Scenario
     status: str
@@ -214,6 +215,8 @@ class ScenarioResult:
     min_clearance: float
     inside_room: bool
     reached_goal: bool
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def keeps(self, margin: float) -> bool:
         """Completed, at the goal, inside the room and at least ``margin`` m from obstacles."""
@@ -224,13 +227,30 @@ class ScenarioResult:
             and self.min_clearance >= margin
         )
 
+    def shortfall(self, world: World, margin: float) -> np.ndarray:
+        """(N,) m by which each flown sample misses the margin from the obstacles or lies
+        outside the room (the larger; <= 0 where it keeps both)."""
+        p = self.positions
+        outside = np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
+        if len(world.obstacles) == 0:
+            return outside
+        return np.maximum(margin - np.asarray(world.clearance(p)), outside)
 
-@dataclass(frozen=True)
+    def worst_time(self, world: World, margin: float) -> float:
+        """s: when the flight came closest to missing the margin or the room (nan if not
+        flown)."""
+        if len(self.t) == 0:
+            return float("nan")
+        return float(self.t[int(np.argmax(self.shortfall(world, margin)))])
+
+
+@dataclass(frozen=True, eq=False)
 class Certificate:
     """Every scenario's result against the margin."""
 
     margin: float
     results: list[ScenarioResult] = field(default_factory=list)
+    world: World | None = None
 
     @property
     def flight_ready(self) -> bool:
@@ -242,12 +262,53 @@ class Certificate:
         """A failing scenario if any (the closest), else the one with the least clearance."""
         return min(self.results, key=lambda r: (r.keeps(self.margin), r.min_clearance))
 
+    def piece_shortfall(
+        self, trajectory: Any, setup: str | None = None, spacing: float = 0.002
+    ) -> np.ndarray:
+        """(S,) m: for each piece of ``trajectory`` (a PiecewisePolynomial) the most any
+        flown sample whose nearest reference point (the reference sampled every ``spacing``
+        s) lies on it misses the margin or the room by (``ScenarioResult.shortfall``;
+        <= 0: kept), over the scenarios of ``setup`` (a ``Scenario.setup`` name) or all."""
+        if self.world is None:
+            raise ControlError("the certificate has no world to measure shortfalls in")
+        world = self.world
+        chosen = [r for r in self.results if setup is None or r.scenario.setup == setup]
+        return self._per_piece(
+            trajectory, spacing, lambda r, d: r.shortfall(world, self.margin), chosen
+        )
+
+    def piece_deviation(
+        self, trajectory: Any, setup: str | None = None, spacing: float = 0.002
+    ) -> np.ndarray:
+        """(S,) m: for each piece the largest distance of a flown sample from its nearest
+        reference point on that piece (the cross-track error; along-track lag does not
+        count), over the scenarios of ``setup`` (a ``Scenario.setup`` name) or all."""
+        chosen = [r for r in self.results if setup is None or r.scenario.setup == setup]
+        return self._per_piece(trajectory, spacing, lambda r, d: d, chosen)
+
+    @staticmethod
+    def _per_piece(trajectory: Any, spacing: float, value: Any, results: list) -> np.ndarray:
+        from scipy.spatial import cKDTree
+
+        breaks = np.asarray(trajectory.breaks)
+        ts = np.linspace(0.0, breaks[-1], max(2, int(breaks[-1] / spacing) + 1))
+        tree = cKDTree(np.asarray(trajectory.evaluate(ts))[:, :3])
+        out = np.full(len(breaks) - 1, -np.inf)
+        for r in results:
+            if len(r.positions) == 0:
+                continue
+            d, k = tree.query(r.positions)
+            piece = np.clip(np.searchsorted(breaks, ts[k], side="right") - 1, 0, len(out) - 1)
+            np.maximum.at(out, piece, value(r, d))
+        return out
+
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: verdict, worst scenario and every row."""
 
         def row(r: ScenarioResult) -> dict[str, Any]:
             return {
                 "scenario": r.scenario.label,
+                "worst_time": None if self.world is None else r.worst_time(self.world, self.margin),
                 "status": r.status,
                 "flight_time": r.flight_time,
                 "min_clearance": r.min_clearance,
@@ -288,7 +349,9 @@ def certify(
             log.min_clearance,
             bool(np.all(world.contains(log.positions))),
             log.reached_goal,
+            log.t,
+            log.positions,
         )
         for s, log in zip(scen, logs, strict=True)
     ]
-    return Certificate(margin, results)
+    return Certificate(margin, results, world)

@@ -78,10 +78,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             warm_up()
         return int(args.func(args) or 0)
     except QuadlabError as exc:
+        from quadlab.experiments.flight_ready import NotFlightReadyError
         from quadlab.planners import NoPathError
 
         if isinstance(exc, NoPathError):  # a well-formed request without a solution
             print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
+            return 1
+        if isinstance(exc, NotFlightReadyError):  # likewise (as certify's exit 1)
+            print(f"quadlab: not flight-ready: {exc}".splitlines()[0], file=sys.stderr)
             return 1
         print(f"quadlab: error: {exc}".splitlines()[0], file=sys.stderr)
         return 2

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from quadlab.experiments.combos import PLANNERS, TRAJECTORIES
+from quadlab.experiments.combos import DEFAULT_TRAJECTORIES, PLANNERS, TRAJECTORIES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,8 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--trajectories",
         dest="trajectories",
         nargs="+",
-        default=list(TRAJECTORIES),
-        help=f"trajectory kinds (default all: {', '.join(TRAJECTORIES)})",
+        default=list(DEFAULT_TRAJECTORIES),
+        help=f"trajectory kinds ({', '.join(TRAJECTORIES)}; default "
+        f"{', '.join(DEFAULT_TRAJECTORIES)})",
     )
     p.add_argument("--margin", type=float, default=0.25, help="flown clearance required, m")
     p.add_argument("--seed", type=int, default=0)
@@ -52,7 +53,7 @@ def _compare(args: argparse.Namespace) -> int:
         from quadlab.experiments.report_maze import LEGS
 
         args.maps, args.planners = list(LEGS), ["astar"]
-        args.trajectories = ["constant-velocity", "min-snap-optimized"]
+        args.trajectories = ["constant-velocity", "min-snap-flight-ready"]
     maps = args.maps or bundled_names()
     total = len(combinations(maps, args.planners, args.trajectories))  # bad names stop here
     bar = tqdm(

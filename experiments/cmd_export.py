@@ -108,7 +108,13 @@ def _export(args: argparse.Namespace) -> int:
         }
         trackable: tuple[str, ...] = ()
     else:
-        optimized = args.kind == "min-snap-optimized"
+        optimized = args.kind in ("min-snap-optimized", "min-snap-flight-ready")
+        if args.kind == "min-snap-flight-ready" and not trackable_names(args.trackable_by, True):
+            from quadlab.experiments.cli import UsageError
+
+            raise UsageError(
+                "--kind min-snap-flight-ready needs setups in --trackable-by, not none"
+            )
         world, res = trajectory_from_args(args, "min-snap" if optimized else args.kind, optimized)
         traj, limits, check, summary = res.trajectory, res.limits, res.check, res.summary()
         kind, planner, path, plan_margin = (
@@ -147,7 +153,6 @@ def _export(args: argparse.Namespace) -> int:
             "seed": args.seed,
             "time_limit": args.time_limit,
             "trackable_by": list(trackable),
-            "bound_ratio": args.bound_ratio,
         },
         "margins": {
             "flown_margin": args.margin,

@@ -46,23 +46,14 @@ def plan_options(args: argparse.Namespace) -> dict:
     return opts
 
 
-def _ratio(text: str) -> float | None:
-    """--bound-ratio: a number >= 1, or 'none'."""
-    if text.lower() == "none":
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value >= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1 or 'none', got {text!r}")
-    return value
-
-
-LAB_LOOPS = ("onboard:mellinger", "onboard:lee", "offboard:report")
-"""The lab's firmware loops a default ``--optimize-time`` trajectory is flown in (when the
-firmware bindings are installed): uploaded and tracked by Mellinger or Lee, or the report's
-controller offboard at 100 Hz with 15 ms latency."""
+LAB_LOOPS = ("onboard:mellinger", "offboard:report")
+"""The lab's firmware loops a default ``--optimize-time`` trajectory is certified in (when
+the firmware bindings are installed): uploaded and tracked by Mellinger, or the report's
+controller offboard at 100 Hz with 15 ms latency. The firmware's Lee controller is left out
+of the default: it has no position integral (``ctrlLee.Kpos_I`` is 0), so with the set's
++-5 % mass and thrust errors combined it hovers up to 0.11 m off the goal, beyond the goal
+tolerance, on any trajectory (tests/experiments/test_flight_ready.py); name
+``onboard:lee`` to certify against it."""
 
 
 def lab_loops() -> tuple[str, ...]:
@@ -75,7 +66,7 @@ def lab_loops() -> tuple[str, ...]:
 def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
     """Flight setups for ``--trackable-by``: by default with ``--optimize-time`` quadlab's
     and RotorPy's controllers in the direct loop, and the LAB_LOOPS when cffirmware is
-    installed (the trajectories the lab flies are checked by flying them); none for
+    installed (the trajectories the lab flies are certified by flying them); none for
     'none'."""
     if option is None:
         return ("report", "rotorpy", *lab_loops()) if optimize_time else ()
@@ -86,7 +77,7 @@ def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
 
 def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:
     """Options of the commands that build a trajectory (trajectory, fly)."""
-    from quadlab.experiments.pipeline import BOUND_RATIO, KINDS
+    from quadlab.experiments.pipeline import KINDS
 
     if kind:
         p.add_argument("--kind", default="constant-velocity", choices=KINDS)
@@ -100,20 +91,12 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
         default=None,
         metavar="NAMES",
         help="with --optimize-time: comma-separated controllers (report, rotorpy) or "
-        "loop:controller names (onboard:mellinger, onboard:lee, offboard:report, ...) whose "
-        "simulated flights must keep the margin (default: report, rotorpy and, with the "
-        "firmware bindings installed, onboard:mellinger, onboard:lee, offboard:report; "
-        "'none': the optimised trajectory without flights); tries min snap and min jerk, with and without a wide "
-        "berth and headroom, slows each where a flight comes too close, keeps the one the "
-        "first controller flies fastest",
-    )
-    p.add_argument(
-        "--bound-ratio",
-        type=_ratio,
-        default=BOUND_RATIO,
-        metavar="R",
-        help="with --trackable-by: prefer candidates flown within R times the "
-        "time-optimal bound along their path (default 1.5; 'none': the fastest wins)",
+        "loop:controller names (onboard:mellinger, onboard:lee, offboard:report, ...) of the "
+        "scenario set (rates, model errors, motor lag, gusts, noise) the trajectory is "
+        "certified across (default: report, rotorpy and, with the firmware bindings "
+        "installed, onboard:mellinger and offboard:report); the flight-ready trajectory is "
+        "optimised against their tracking budget and tightened where a flight falls short, "
+        "or the command says why none is; 'none': the optimised trajectory, uncertified",
     )
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
 
@@ -122,7 +105,7 @@ def trajectory_from_args(
     args: argparse.Namespace, kind: str | None = None, optimize_time: bool | None = None
 ):
     """(world, TrajectoryResult) for the command's options (NoPathError goes to the CLI)."""
-    from quadlab.experiments.pipeline import BOUND_RATIO, make_trajectory
+    from quadlab.experiments.pipeline import make_trajectory
 
     world = load_world(args.map)
     optimize = args.optimize_time if optimize_time is None else optimize_time
@@ -134,7 +117,6 @@ def trajectory_from_args(
         margin=args.margin,
         optimize_time=optimize,
         trackable_by=trackable_names(args.trackable_by, optimize),
-        bound_ratio=getattr(args, "bound_ratio", BOUND_RATIO),
         **plan_options(args),
     )
     return world, res

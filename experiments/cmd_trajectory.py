@@ -49,11 +49,20 @@ def _trajectory(args: argparse.Namespace) -> int:
             f"{s['kind']} via {s['planner']}: {s['duration']:.2f} s, {s['segments']} segments, "
             f"peak {s['peak_speed']:.2f} m/s, min clearance {s['min_clearance']:.3f} m ({ok} the "
             f"{s['margin']:g} m margin)"
-            + "".join(
-                f"; {n} flies it in {f['flight_time']:.2f} s keeping {f['min_clearance']:.3f} m"
-                for n, f in s.get("tracking_flights", {}).items()
+            + (
+                f"; flight-ready over {s['scenarios']} scenarios of "
+                f"{', '.join(s['scenario_setups'])} in {s['rounds']} round(s), worst "
+                f"{s['worst_scenario']} at {s['worst_clearance']:.3f} m; "
+                f"{s['duration_over_point_mass']:.2f}x the point-mass limit "
+                f"{s['point_mass_limit']:.2f} s"
+                if s.get("flight_ready")
+                else ""
             )
-            + (f", {s['flight_over_bound']:.2f}x the bound" if "flight_over_bound" in s else "")
+            + (
+                f", {s['duration_over_bound']:.2f}x its path's bound"
+                if "duration_over_bound" in s
+                else ""
+            )
             + f" -> {args.csv}"
             + (
                 f", {args.crazyflie} ({cf.pieces} pieces, {cf.bytes} of "

@@ -22,7 +22,15 @@ from quadlab.trajopt.phase_plane import phase_plane_bound
 PLANNERS = ("astar", "dijkstra", "rrtconnect")
 """Default planners: the report's two grid searches and one OMPL planner (RRT-Connect, which
 stops at its first solution and so is reproducible for a seed; BIT* is time-limited)."""
-TRAJECTORIES = ("constant-velocity", "min-snap", "min-snap-optimized")
+TRAJECTORIES = ("constant-velocity", "min-snap", "min-snap-flight-ready", "min-snap-optimized")
+"""Trajectory kinds: the report's two, the flight-ready one (``experiments.flight_ready``,
+certified across FLIGHT_READY_SETUPS' scenario set) and the uncertified optimised one."""
+DEFAULT_TRAJECTORIES = TRAJECTORIES[:3]
+"""What ``compare`` runs by default."""
+FLIGHT_READY_SETUPS = ("report",)
+"""The controller compare's flight-ready trajectories are certified across: the one compare
+flies them with (``quadlab trajectory --optimize-time`` certifies across RotorPy's and the
+lab's firmware loops too)."""
 ROW_KEYS = (
     "map",
     "planner",
@@ -81,14 +89,15 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
     t0 = time.perf_counter()
     try:
         world = load_world(c.map)
-        kind = "min-snap" if c.trajectory == "min-snap-optimized" else c.trajectory
+        optimized = c.trajectory in ("min-snap-optimized", "min-snap-flight-ready")
         res = make_trajectory(
             world,
-            kind,
+            "min-snap" if optimized else c.trajectory,
             method=c.planner,
             speed=c.speed,
             margin=c.margin,
-            optimize_time=c.trajectory == "min-snap-optimized",
+            optimize_time=optimized,
+            trackable_by=FLIGHT_READY_SETUPS if c.trajectory == "min-snap-flight-ready" else (),
             seed=c.seed,
             time_limit=c.time_limit,
         )

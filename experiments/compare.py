@@ -8,7 +8,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from quadlab.experiments.combos import PLANNERS, TRAJECTORIES, Combination, run_combination
+from quadlab.experiments.combos import (
+    DEFAULT_TRAJECTORIES,
+    PLANNERS,
+    TRAJECTORIES,
+    Combination,
+    run_combination,
+)
 from quadlab.experiments.results import ResultStore
 from quadlab.maps import bundled_names, load_world
 from quadlab.planners import METHODS
@@ -72,7 +78,7 @@ def run_compare(
     out: str | Path,
     maps: Sequence[str] | None = None,
     planners: Sequence[str] = PLANNERS,
-    trajectories: Sequence[str] = TRAJECTORIES,
+    trajectories: Sequence[str] = DEFAULT_TRAJECTORIES,
     jobs: int = 2,
     progress: Callable[[dict[str, Any]], None] | None = None,
     **settings: Any,
@@ -114,7 +120,7 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     cols = [
         ("map", 16, "s"),
         ("planner", 10, "s"),
-        ("trajectory", 18, "s"),
+        ("trajectory", 21, "s"),
         ("success", 7, "s"),
         ("flight_time", 8, ".2f"),
         ("flight_distance", 8, ".2f"),

@@ -3,8 +3,8 @@ loop of the lab.
 
 For each map: ``quadlab trajectory MAP --kind min-snap --optimize-time --csv ... --crazyflie
 cf.csv`` (the command the lab runs; by default flown first in the direct loop and, with the
-firmware bindings, in the lab's onboard and offboard loops, and planned against the
-firmware's thrust ceiling), then ``cf.csv`` read back as the drone receives it and flown
+firmware bindings, certified across the lab's onboard and offboard loops' scenarios, and
+planned against the firmware's thrust ceiling), then ``cf.csv`` read back as the drone receives it and flown
 (contact radius 0, so every flight has a clearance):
 
 - onboard, by the firmware's Mellinger and Lee controllers tracking the firmware planner's
@@ -42,9 +42,10 @@ from quadlab.experiments.results import strict_json
 from quadlab.maps import World, load_world
 from quadlab.trajopt.exports import read_trajectory
 
-LOOPS = tracking_controllers((*LAB_LOOPS, "direct:report"))
-"""The lab's firmware loops (the offboard one through the lab's 100 Hz, 15 ms link) and
-the direct loop."""
+LOOPS = tracking_controllers((*LAB_LOOPS, "onboard:lee", "direct:report"))
+"""The lab's firmware loops (the offboard one through the lab's 100 Hz, 15 ms link), the
+firmware's Lee controller (flown here nominally; left out of the default scenario set, see
+``cmd_plan.LAB_LOOPS``) and the direct loop."""
 
 
 def _row(world: World, log: FlightLog) -> dict[str, Any]:
@@ -82,7 +83,7 @@ def report_map(source: str, margin: float = 0.25, rotorpy: bool = True) -> dict[
         "kind": summary["kind"],
         "duration": summary["duration"],
         "generation_time": generation,
-        "trackable_by": list(summary.get("tracking_flights", {})),
+        "trackable_by": list(summary.get("scenario_setups", [])),
         "crazyflie": summary["crazyflie"],
         "peak_thrust_ratio": summary["peak_thrust_ratio"],
     }

@@ -7,7 +7,13 @@ from dataclasses import dataclass, field, replace
 
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
-from quadlab.trajopt import PiecewisePolynomial, TrajoptError, constant_velocity, min_snap
+from quadlab.trajopt import (
+    PiecewisePolynomial,
+    SolverError,
+    TrajoptError,
+    constant_velocity,
+    min_snap,
+)
 from quadlab.trajopt.limits import DynamicLimits, check_limits
 from quadlab.trajopt.phase_plane import phase_plane_bound
 from quadlab.trajopt.safe import SafeTrajectory, safe_min_snap
@@ -43,16 +49,6 @@ def loop_limits(
         return limits
     ceiling = firmware_max_thrust_accel(CRAZYFLIE)
     return replace(limits, max_thrust_accel=min(limits.max_thrust_accel, ceiling))
-
-
-BOUND_RATIO = 1.5
-"""The issue's bar for a flight against the time-optimal bound along its own path (exact
-thrust ball, ``trajopt.phase_plane``). Of the trackable candidates
-(``experiments.trackable``), those flown within it are preferred to any flown beyond it,
-however soon: a trajectory that needs its tracking retime to slow it far below its path's
-limits depends most on the simulated controllers' quirks (on test_maze the soonest
-flight, 4.36 s, is 1.52x its bound after a 34 % tracking slowdown; the one chosen flies
-4.40 s, 1.42x, after 19 %)."""
 
 
 @dataclass(frozen=True)
@@ -102,7 +98,6 @@ def make_trajectory(
     optimize_time: bool = False,
     limits: DynamicLimits | None = None,
     trackable_by: tuple[str, ...] = (),
-    bound_ratio: float | None = BOUND_RATIO,
     **plan_options: object,
 ) -> TrajectoryResult:
     """Plan with ``method`` and build a trajectory of ``kind``.
@@ -117,18 +112,13 @@ def make_trajectory(
         optimize_time: min-snap only: collision-safe, time-optimised and scaled to ``limits``.
         limits: DynamicLimits for ``optimize_time`` (default AGGRESSIVE_LIMITS, against the
             firmware's thrust ceiling when a firmware loop is named: ``loop_limits``).
-        trackable_by: ``optimize_time`` only: controller names ("report", "rotorpy", or
+        trackable_by: ``optimize_time`` only: the flight setups ("report", "rotorpy", or
             ``loop:controller`` such as "onboard:mellinger", "offboard:report";
-            ``control.tracking.tracking_controllers``) whose simulated flights must keep
-            ``margin``; each of ``experiments.trackable``'s candidates is slowed where the
-            direct loop's do not (``control.tracking.retime_until_tracked``), the best then
-            where the firmware loops' do not,
-            and the one the first named controller flies to the goal soonest is returned
-            (kind "min-snap-trackable" or "min-jerk-trackable"; its summary names the
-            settings).
-        bound_ratio: ``trackable_by`` only: candidates the first controller flies within this
-            many times their path's time-optimal bound are preferred (see BOUND_RATIO);
-            None: the soonest flight wins outright.
+            ``control.loops.FlightSetup``) of the scenario set the trajectory is certified
+            across: the flight-ready trajectory of ``experiments.flight_ready`` (kind
+            "min-snap-flight-ready"; its summary gives the certificate's worst scenario,
+            the rounds, and the point-mass limit through the same corridor), or
+            NotFlightReadyError.
         plan_options: passed to ``planners.plan`` (resolution, start, goal, ...).
     """
     if kind not in KINDS:
@@ -149,11 +139,7 @@ def make_trajectory(
                 safe.margin_check,
                 limits=lim,
             )
-        from quadlab.experiments.trackable import trackable_trajectory
-
-        return trackable_trajectory(
-            world, method, margin, lim, tuple(trackable_by), bound_ratio, plan_options
-        )
+        return flight_ready_result(world, method, margin, lim, tuple(trackable_by), plan_options)
     p = plan(
         world, method=method, margin=margin, shortcut=kind != "constant-velocity", **plan_options
     )
@@ -222,3 +208,53 @@ def optimized_trajectory(
             if extra == 0.0:
                 raise
     return p, safe_min_snap(world, p.path, traj_margin, limits, order=order, approach=approach)
+
+
+def flight_ready_result(
+    world: World,
+    method: str,
+    margin: float,
+    limits: DynamicLimits,
+    setups: tuple[str, ...],
+    plan_options: dict,
+) -> TrajectoryResult:
+    """The flight-ready trajectory across ``setups``' scenario set
+    (``experiments.flight_ready``) as a TrajectoryResult; its summary adds the certificate,
+    the rounds and the point-mass limit through the same corridor
+    (``trajopt.spatiotemporal.point_mass``) with the duration over it."""
+    from quadlab.control.scenarios import ScenarioSpec
+    from quadlab.experiments.flight_ready import flight_ready_trajectory
+    from quadlab.trajopt.spatiotemporal.ipopt_backend import solve_point_mass
+    from quadlab.trajopt.spatiotemporal.point_mass import PointMassProblem
+
+    opts = {k: v for k, v in plan_options.items() if v is not None}
+    fr = flight_ready_trajectory(
+        world, margin, limits, ScenarioSpec(setups=setups), method=method, **opts
+    )
+    traj = fr.solution.trajectory
+    t0 = time.perf_counter()
+    options = {**fr.summary(), "scenario_setups": list(setups)}
+    try:  # a figure to report against: its failure is recorded, not raised
+        pm = solve_point_mass(
+            PointMassProblem(
+                fr.boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), limits.thrust_accel
+            ),
+            start_from=traj,
+        )
+        options.update(
+            point_mass_limit=pm.duration, duration_over_point_mass=traj.duration / pm.duration
+        )
+    except SolverError as exc:
+        options.update(
+            point_mass_limit=None, duration_over_point_mass=None, point_mass_error=str(exc)
+        )
+    options["point_mass_time"] = time.perf_counter() - t0
+    return TrajectoryResult(
+        "min-snap-flight-ready",
+        fr.plan,
+        traj,
+        fr.optimisation_time + fr.certification_time,
+        verify_trajectory(world, traj, margin),
+        options,
+        fr.limits,
+    )

@@ -1,10 +1,12 @@
 """The default pipeline over many maps, against a checked-in baseline of flight times.
 
 Default pipeline: A* on the 0.11 m grid, the map's own margin if its file carries one
-(course maps do) else 0.25 m, collision-safe minimum snap with optimised and scaled times,
-flown by the SE(3) controller with the same margin as the robot radius. A map regresses
-when it fails where the baseline succeeded, flies more than TOLERANCE slower, or keeps
-more than CLEARANCE_TOLERANCE m less clearance than the baseline's flight did.
+(course maps do) else 0.25 m, the flight-ready trajectory certified across the report
+controller's scenario set (``experiments.flight_ready``; SETUPS), flown by the SE(3)
+controller with the same margin as the robot radius. A map regresses when it fails where
+the baseline succeeded, flies more than TOLERANCE slower, or keeps more than
+CLEARANCE_TOLERANCE m less clearance than the baseline's flight did. Keys
+``lab_maze_seed<N>`` are the generated mazes ``maps.generate.lab_maze(N)``.
 
     python -m quadlab.experiments.regression --update tests/regression/baseline.json [MAPS...]
 """
@@ -18,14 +20,16 @@ from typing import Any
 
 from quadlab.control import simulate
 from quadlab.experiments.pipeline import make_trajectory
-from quadlab.maps import load_world
+from quadlab.maps import World, load_world
 from quadlab.maps.errors import QuadlabError
+from quadlab.maps.generate import lab_maze
 
+SETUPS = ("report",)
+"""The scenario set's controllers (the direct loop's, compiled: 12 flights a round)."""
 TOLERANCE = 0.05
 CLEARANCE_TOLERANCE = 0.02
-"""m: a flight may keep this much less clearance than its baseline (the optimised trajectory
-keeps a 5 cm tracking allowance; losing 2 cm of it means the trajectory or the controller
-changed)."""
+"""m: a flight may keep this much less clearance than its baseline (losing 2 cm means the
+trajectory, its budget or the controller changed)."""
 
 
 BASELINE_KEYS = ("success", "flight_time", "min_clearance", "margin", "reason")
@@ -33,13 +37,22 @@ BASELINE_KEYS = ("success", "flight_time", "min_clearance", "margin", "reason")
 independent figures in the tests)."""
 
 
+def regression_world(source: str) -> World:
+    """The World of a baseline key: ``lab_maze_seed<N>`` is ``maps.generate.lab_maze(N)``,
+    anything else a bundled name or a file (``load_world``)."""
+    prefix = "lab_maze_seed"
+    if source.startswith(prefix) and source[len(prefix) :].isdigit():
+        return lab_maze(int(source[len(prefix) :]))
+    return load_world(source)
+
+
 def fly_default(source: str) -> dict[str, Any]:
     """Run the default pipeline on one map: {success, flight_time (s), min_clearance (m),
     margin (m), reason, duration (s, of the trajectory), path_length (m, of the plan)}."""
-    w = load_world(source)
+    w = regression_world(source)
     margin = w.margin if w.margin is not None else 0.25
     try:
-        res = make_trajectory(w, "min-snap", margin=margin, optimize_time=True)
+        res = make_trajectory(w, "min-snap", margin=margin, optimize_time=True, trackable_by=SETUPS)
         log = simulate(res.trajectory, w, robot_radius=margin)
     except QuadlabError as exc:
         return {
@@ -91,7 +104,7 @@ def main(argv: list[str] | None = None) -> None:
     path = Path(args.update)
     doc = json.loads(path.read_text()) if path.exists() else {}
     for m in args.maps:
-        key = Path(m).name if m.endswith(".json") else m
+        key = Path(m).name if m.endswith(".json") else m  # lab_maze_seed<N> as it is
         doc[key] = {k: v for k, v in fly_default(m).items() if k in BASELINE_KEYS}
         print(key, doc[key])
     path.write_text(json.dumps(dict(sorted(doc.items())), indent=1) + "\n")

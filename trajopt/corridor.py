@@ -189,3 +189,54 @@ def _longest_free_chunk(dense: np.ndarray, i: int, world: World, margin: float) 
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if is_free(bbox(mid), world, margin) else (lo, mid)
     return bbox(lo)
+
+
+def with_end_boxes(
+    world: World,
+    joins: np.ndarray,
+    boxes: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    margin: float,
+    *,
+    max_grow: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(joins, boxes) with a box grown around ``start`` and ``goal`` (``grow_box`` from the
+    largest cube centred on each that keeps ``margin``) put first and last where it leaves
+    the endpoint more room than the first or last box does: a path's bounding box often
+    has its endpoint on a face, where a trajectory that keeps a tracking budget from the
+    faces cannot arrive. The new join is the centre of the two boxes' overlap.
+
+    Args:
+        joins: (S - 1, 3) and boxes: (S, 6), as ``grow_corridor`` returns them for a path
+            from ``start`` to ``goal`` ((3,) m).
+    """
+    out_b = [np.asarray(b, float) for b in boxes]
+    out_j = [np.asarray(j, float) for j in joins]
+    for end, point in ((0, np.asarray(start, float)), (-1, np.asarray(goal, float))):
+        half = (float(world.clearance(point)) - margin) / np.sqrt(3.0) - 1e-6
+        if not half > 0:
+            continue
+        seed = np.empty(6)
+        seed[0::2] = np.maximum(point - min(half, max_grow), world.lower)
+        seed[1::2] = np.minimum(point + min(half, max_grow), world.upper)
+        box = grow_box(seed, world, margin, max_grow, rounds=8)
+        near = out_b[end]
+        if _room(box, point) <= _room(near, point) + 1e-9:
+            continue
+        lo = np.maximum(box[0::2], near[0::2])
+        hi = np.minimum(box[1::2], near[1::2])
+        if np.any(hi - lo <= 1e-6):
+            continue
+        if end == 0:
+            out_b.insert(0, box)
+            out_j.insert(0, 0.5 * (lo + hi))
+        else:
+            out_b.append(box)
+            out_j.append(0.5 * (lo + hi))
+    return np.array(out_j).reshape(-1, 3), np.array(out_b)
+
+
+def _room(box: np.ndarray, point: np.ndarray) -> float:
+    """m from ``point`` to the nearest face of ``box`` (negative outside)."""
+    return float(min(np.min(point - box[0::2]), np.min(box[1::2] - point)))

@@ -99,3 +99,47 @@ def test_certify_refuses_a_bad_margin():
     with pytest.raises(ControlError, match="margin"):
         certify(make_trajectory(w).trajectory, w, ScenarioSpec(samples=0), margin=-1.0)
     assert np.isfinite(ScenarioSpec().max_latency)
+
+
+def test_shortfalls_are_found_where_the_flight_missed_and_on_its_piece():
+    # a two-piece straight reference along x at y = 0 past a block whose face is at y = 0.5;
+    # a made-up flight that drifts 0.3 m towards the block near x = 3 (on the second piece)
+    # misses a 0.25 m margin by 0.05 m there, and its cross-track error is 0.3 m on that
+    # piece only; a flight that stays on the line keeps it everywhere
+    from quadlab.control.scenarios import Certificate, ScenarioResult
+    from quadlab.maps import World
+    from quadlab.trajopt.trajectory import PiecewisePolynomial
+
+    world = World(
+        np.array([0.0, 5.0, -2.0, 2.0, 0.0, 2.0]),
+        np.array([[2.5, 3.5, 0.5, 1.0, 0.0, 2.0]]),
+        start=np.array([0.5, 0.0, 1.0]),
+        goal=np.array([4.5, 0.0, 1.0]),
+    )
+    coeffs = np.zeros((2, 2, 4))
+    coeffs[0, 0, :3], coeffs[0, 1, 0] = [0.5, 0.0, 1.0], 1.0
+    coeffs[1, 0, :3], coeffs[1, 1, 0] = [2.5, 0.0, 1.0], 1.0
+    ref = PiecewisePolynomial(np.array([0.0, 2.0, 4.0]), coeffs)
+    t = np.linspace(0.0, 4.0, 401)
+    on_line = np.asarray(ref.evaluate(t))[:, :3]
+    drift = on_line.copy()
+    drift[:, 1] = 0.3 * np.exp(-(((drift[:, 0] - 3.0) / 0.2) ** 2))
+    good = ScenarioResult(Scenario(), "completed", 4.0, 0.5, True, True, t, on_line)
+    bad = ScenarioResult(Scenario(seed=1), "completed", 4.0, 0.2, True, True, t, drift)
+    cert = Certificate(0.25, [good, bad], world)
+    assert not cert.flight_ready and cert.worst is bad
+    short = cert.piece_shortfall(ref)
+    assert short[1] == pytest.approx(0.05, abs=1e-3) and short[0] < 0
+    assert bad.worst_time(world, 0.25) == pytest.approx(2.5, abs=0.02)  # x = 3 at t = 2.5
+    dev = cert.piece_deviation(ref)
+    assert dev[1] == pytest.approx(0.3, abs=2e-3) and dev[0] < 0.01
+    assert Certificate(0.25, [good], world).piece_shortfall(ref).max() < 0
+    # leaving the room counts too: 0.1 m through the far wall
+    out = on_line.copy()
+    out[-1] = [5.1, 0.0, 1.0]
+    left = ScenarioResult(Scenario(), "completed", 4.0, 0.5, False, True, t, out)
+    assert left.shortfall(world, 0.25)[-1] == pytest.approx(0.1)
+    assert Certificate(0.25, [left], world).piece_shortfall(ref)[1] == pytest.approx(0.1)
+    assert Certificate(0.25, [left]).as_dict()["worst"]["worst_time"] is None
+    with pytest.raises(ControlError, match="no world"):
+        Certificate(0.25, [left]).piece_shortfall(ref)

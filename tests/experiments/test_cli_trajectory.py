@@ -79,16 +79,10 @@ def test_trajectory_bad_speed_exits_2(tmp_path, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
-def test_trajectory_bad_bound_ratio_exits_2(tmp_path, capsys):
-    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
-    assert main([*args, "--bound-ratio", "0.8", "--csv", str(tmp_path / "t.csv")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "expected a number >= 1 or 'none', got '0.8'" in err and "\n" not in err
-
-
-def test_optimize_time_is_trackable_in_the_lab_loops_unless_told(tmp_path, capsys):
-    """The issue's command line gives the trajectories both direct-loop controllers and the
-    lab's firmware loops were flown on, planned against the firmware's thrust ceiling."""
+def test_optimize_time_is_flight_ready_in_the_lab_loops_unless_told(tmp_path, capsys):
+    """The issue's command line gives a trajectory certified across both direct-loop
+    controllers' and the lab's firmware loops' scenarios, planned against the firmware's
+    thrust ceiling; 'none' gives the uncertified optimised one."""
     from quadlab.control.firmware import firmware_available
     from quadlab.experiments.cmd_plan import LAB_LOOPS
 
@@ -96,12 +90,26 @@ def test_optimize_time_is_trackable_in_the_lab_loops_unless_told(tmp_path, capsy
     assert main([*args, "--csv", str(tmp_path / "t.csv")]) == 0
     s = json.loads(capsys.readouterr().out)
     loops = set(LAB_LOOPS) if firmware_available() else set()
-    assert s["kind"].endswith("-trackable")
-    assert set(s["tracking_flights"]) == {"report", "rotorpy"} | loops
-    for name, f in s["tracking_flights"].items():
-        assert f["status"] == "completed" and f["min_clearance"] >= 0.25, name
+    assert s["kind"] == "min-snap-flight-ready" and s["flight_ready"]
+    assert set(s["scenario_setups"]) == {"report", "rotorpy"} | loops
+    assert s["worst_clearance"] >= 0.25 and s["keeps_margin"]
+    assert s["duration"] / s["point_mass_limit"] == pytest.approx(s["duration_over_point_mass"])
     if loops:  # 80 % of the firmware's 0.48 N over 30 g (16.0 m/s^2), not of 19.17 m/s^2
         assert s["peak_thrust_ratio"] <= 0.8 + 1e-9
         assert s["peak_thrust_ratio"] * 0.48 / 0.030 <= 0.8 * 16.0 + 1e-6
     assert main([*args, "--csv", str(tmp_path / "t.csv"), "--trackable-by", "none"]) == 0
     assert json.loads(capsys.readouterr().out)["kind"] == "min-snap-optimized"
+
+
+def test_a_goal_too_close_for_the_scenarios_exits_1_saying_why(tmp_path, capsys, shared_map):
+    # maze_2022_2's goal is 0.301 m above a block and the report controller's hover there
+    # sags 5.5 cm with 5 % less thrust, closer than the margin on any trajectory: a
+    # well-formed request without a flight-ready answer exits 1 (as certify does) with one
+    # line naming the worst scenario and why the rounds stopped
+    args = ["trajectory", str(shared_map("maze_2022_2.json")), "--kind", "min-snap"]
+    args += ["--optimize-time", "--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
+    assert main(args) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("quadlab: not flight-ready: maze_2022_2:") and "\n" not in err
+    assert "a tighter budget stopped helping; worst scenario report, 500 Hz" in err
+    assert not (tmp_path / "t.csv").exists()

@@ -27,11 +27,11 @@ def test_compare_writes_rows_files_and_resumes(tmp_path, capsys):
     ]
     assert main(args) == 0
     table = capsys.readouterr().out
-    assert "min-snap-optimized" in table and "6/6 combinations succeeded" in table
+    assert "min-snap-flight-ready" in table and "6/6 combinations succeeded" in table
     rows = json.loads((out / "results.json").read_text())
     assert len(rows) == 6 and set(ROW_KEYS) <= rows[0].keys()
     by = {(r["planner"], r["trajectory"]): r for r in rows}
-    cv, opt = by[("astar", "constant-velocity")], by[("astar", "min-snap-optimized")]
+    cv, opt = by[("astar", "constant-velocity")], by[("astar", "min-snap-flight-ready")]
     assert cv["success"] and opt["success"] and opt["flight_time"] < cv["flight_time"] / 2
     assert opt["min_clearance"] >= 0.25 and opt["peak_thrust_ratio"] <= 0.8 + 1e-9
     csv_lines = (out / "results.csv").read_text().splitlines()
@@ -39,7 +39,7 @@ def test_compare_writes_rows_files_and_resumes(tmp_path, capsys):
     for f in (
         "flight_times.png",
         "step_response_z.png",
-        "lab_maze_1_min-snap-optimized_paths.png",
+        "lab_maze_1_min-snap-flight-ready_paths.png",
         "lab_maze_1_constant-velocity_time.png",
     ):
         assert (out / f).read_bytes()[:4] == b"\x89PNG", f
@@ -69,6 +69,16 @@ def test_a_failing_combination_is_a_row(shared_map):
         ["compare", "lab_maze_1", "--out", "OUT", "--planners", "teleport"],
         ["compare", "lab_maze_1", "--out", "OUT", "--trajectories", "warp"],
         ["compare", "lab_maze_1", "--out", "OUT", "--jobs", "0"],
+        [
+            "export",
+            "lab_maze_1",
+            "--out",
+            "OUT",
+            "--kind",
+            "min-snap-flight-ready",
+            "--trackable-by",
+            "none",
+        ],
     ],
 )
 def test_compare_bad_names_exit_2(tmp_path, capsys, args):
@@ -79,9 +89,9 @@ def test_compare_bad_names_exit_2(tmp_path, capsys, args):
 
 def test_export_writes_everything(tmp_path, capsys):
     out = tmp_path / "export"
-    # the optimised trajectory without the trackable search (that search, flown in the lab's
-    # loops, is the default and is tested through ``quadlab trajectory``): the export flies
-    # it in every loop itself
+    # the optimised trajectory without certification (the flight-ready one, certified in the
+    # lab's loops, is tested through ``quadlab trajectory`` and below): the export flies it
+    # in every loop itself
     args = ["export", "lab_maze_1", "--kind", "min-snap-optimized", "--trackable-by", "none"]
     assert main([*args, "--out", str(out)]) == 0
     doc = json.loads((out / "export.json").read_text())
@@ -123,3 +133,17 @@ def test_a_rows_verdict_follows_its_own_margin(margin, success):
     ok = Combination("lab_maze_1", "astar", "constant-velocity", margin=margin)
     row = run_combination(ok)
     assert row["success"] and row["min_clearance"] >= margin
+
+
+def test_export_of_the_flight_ready_trajectory_records_its_certificate(tmp_path):
+    out = tmp_path / "ready"
+    args = ["export", "lab_maze_1", "--kind", "min-snap-flight-ready", "--trackable-by", "report"]
+    assert main([*args, "--out", str(out)]) == 0
+    doc = json.loads((out / "export.json").read_text())
+    t = doc["trajectory"]
+    assert t["kind"] == "min-snap-flight-ready" and t["flight_ready"]
+    assert t["scenario_setups"] == ["report"] and t["worst_clearance"] >= 0.25
+    assert doc["settings"]["trackable_by"] == ["report"]
+    assert doc["crazyflie"]["pieces"] <= 31
+    for name, f in doc["flights"].items():
+        assert f["keeps_margin"] and not f["left_bounds"], name

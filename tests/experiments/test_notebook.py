@@ -21,5 +21,8 @@ def test_quickstart_notebook_executes(tmp_path):
     outputs = "".join(
         o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
     )
-    assert "optimised min snap: completed" in outputs
+    assert (
+        "flight-ready min snap: completed" in outputs
+        and "flight-ready over 12 scenarios" in outputs
+    )
     assert (tmp_path / "quickstart.png").exists()

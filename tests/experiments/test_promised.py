@@ -15,14 +15,16 @@ from quadlab.planners import OMPL_PLANNERS
 
 @pytest.mark.slow
 def test_compare_preset_report(tmp_path, capsys):
-    """The report's three legs (constant velocity and optimised), its margin advice and the
+    """The report's three legs (constant velocity and flight-ready), its margin advice and the
     hurdle experiment: the slow flight with a reduced margin goes through the hurdle's
     opening, the fast one touches its edge, the normal margin goes around."""
     out = tmp_path / "report"
     assert main(["compare", "--preset", "report", "--out", str(out), "--no-progress"]) == 0
     rows = json.loads((out / "results.json").read_text())
     assert {(r["map"], r["trajectory"]) for r in rows} == {
-        (f"lab_maze_{i}", k) for i in (1, 2, 3) for k in ("constant-velocity", "min-snap-optimized")
+        (f"lab_maze_{i}", k)
+        for i in (1, 2, 3)
+        for k in ("constant-velocity", "min-snap-flight-ready")
     }
     doc = json.loads((out / "report.json").read_text())
     assert doc["alpha"] > 1.0 and len(doc["advised_margin_legs"]) == 3

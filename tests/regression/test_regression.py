@@ -1,10 +1,12 @@
 """Regression over maps: the default pipeline against tests/regression/baseline.json.
 
-A map fails when it fails where the baseline succeeded, flies more than 5 % slower, or keeps
-more than 2 cm less clearance. A few rows are anchored to figures derived independently of
-the baseline: the empty room's duration to the closed form of a rest-to-rest minimum-snap
-line at the thrust limit, and the course maps' planned lengths to the course's own
-expected path lengths.
+The default pipeline is the flight-ready trajectory certified across the report
+controller's scenarios. A map fails when it fails where the baseline succeeded, flies more
+than 5 % slower, or keeps more than 2 cm less clearance; a map the baseline could not make
+flight-ready must still fail for the same reason. A few rows are anchored to figures
+derived independently of the baseline: the empty room's duration between two closed forms
+along its line, and the course maps' planned lengths to the course's own expected path
+lengths.
 Updating the baseline is a deliberate, reviewed change:
 ``python -m quadlab.experiments.regression --update tests/regression/baseline.json MAP...``.
 """
@@ -15,48 +17,81 @@ import json
 from pathlib import Path
 
 import pytest
-from quadlab.experiments.regression import compare_to_baseline, fly_default
+from quadlab.experiments.regression import SETUPS, compare_to_baseline, fly_default
 from quadlab.maps import bundled_names
 
 BASELINE = json.loads((Path(__file__).parent / "baseline.json").read_text())
 
 
-# every map runs in the quick subset too (the largest, test_over_under and test_forest,
-# take about half a second each)
-@pytest.mark.parametrize("key", sorted(BASELINE))
+SLOW = {"corridor_maze", "test_forest.json", "test_over_under.json", "maze_2022_3.json"}
+"""Rows whose flight-ready trajectory takes over 10 s to optimise and certify here (many
+pieces); the rest run in the quick subset too."""
+
+
+def _source(key: str, shared_map) -> str:
+    if key in bundled_names() or key.startswith("lab_maze_seed"):
+        return key
+    return str(shared_map(key))
+
+
+@pytest.mark.parametrize(
+    "key", [pytest.param(k, marks=pytest.mark.slow) if k in SLOW else k for k in sorted(BASELINE)]
+)
 def test_no_regression(key, shared_map):
-    source = key if key in bundled_names() else str(shared_map(key))
-    got = fly_default(source)
+    got = fly_default(_source(key, shared_map))
+    base = BASELINE[key]
+    if not base["success"]:
+        # a map the baseline could not make flight-ready still fails, for the same reason
+        # (the text before its figures)
+        assert not got["success"]
+        assert got["reason"].split(";")[0] == base["reason"].split(";")[0], got["reason"]
+        return
     assert got["success"], f"{key}: {got['reason']}"
     if got["min_clearance"] is not None:
         assert got["min_clearance"] >= got["margin"]
-    problem = compare_to_baseline(key, got, BASELINE[key])
+    problem = compare_to_baseline(key, got, base)
     assert problem is None, problem
+
+
+def test_the_baseline_holds_generated_mazes():
+    assert sum(k.startswith("lab_maze_seed") for k in BASELINE) >= 5
 
 
 def test_the_baseline_covers_every_bundled_map():
     assert set(bundled_names()) <= set(BASELINE)
 
 
-def test_the_empty_room_flies_the_closed_form_line():
-    """The empty room's trajectory is one rest-to-rest minimum-snap piece along the line
-    from start to goal, scaled until its thrust reaches the limit. Its position is
-    L p(t / T) with p(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7, whose |p''| peaks at c = 7.513;
-    the thrust ||a d + g e_z|| <= F along the unit direction d peaks where the acceleration
-    does, at a = -d_z g + sqrt(d_z^2 g^2 - g^2 + F^2), so T = sqrt(c L / a)."""
+def test_the_empty_room_flies_the_line_between_its_closed_forms():
+    """The empty room's flight-ready trajectory runs along the line from start to goal
+    (L = 6 m, unit direction d), rest to rest. Along d the thrust ||a d + g e_z|| <= F
+    allows a = -d_z g + sqrt(d_z^2 g^2 - g^2 + F^2). Its duration lies between two closed
+    forms: the point mass's bang-bang 2 sqrt(L / a) below, and above the single
+    minimum-snap piece L p(t / T), p(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7, held to the
+    thrust on the Bernstein coefficients of p'' on each half (``SUBDIVISIONS``; the largest
+    is c = 10.5), T = sqrt(c L / a): the optimiser may only do better than one piece."""
     import numpy as np
-    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS
+    from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
     from quadlab.maps import load_world
+    from quadlab.trajopt.basis import control_point_matrix
+    from quadlab.trajopt.spatiotemporal.casadi_backend import SUBDIVISIONS, TIGHTENING
 
     w = load_world("empty_room")
     d = w.goal - w.start
     length = float(np.linalg.norm(d))
     dz, g, F = d[2] / length, 9.81, AGGRESSIVE_LIMITS.thrust_accel
-    s = np.linspace(0.0, 1.0, 200001)
-    c = np.abs(420 * s**2 - 1680 * s**3 + 2100 * s**4 - 840 * s**5).max()
+    p = np.array([0, 0, 0, 0, 35, -84, 70, -20], dtype=float)
+    c = np.abs(control_point_matrix(7, 2, SUBDIVISIONS) @ p).max()
+    assert c == pytest.approx(10.5, abs=1e-9)
     a = -dz * g + np.sqrt(dz**2 * g**2 - g**2 + F**2)
+    a_tight = -dz * g + np.sqrt(dz**2 * g**2 - g**2 + (F * (1 - TIGHTENING)) ** 2)
+    res = make_trajectory(w, "min-snap", optimize_time=True, trackable_by=SETUPS)
+    T = res.trajectory.duration
+    assert 2 * np.sqrt(length / a) < T <= np.sqrt(c * length / a_tight) * (1 + 1e-3)
+    x = np.asarray(res.trajectory.evaluate(np.linspace(0.0, T, 400)))[:, :3] - w.start
+    off = np.linalg.norm(x - np.outer(x @ d / length, d / length), axis=1)
+    assert off.max() < 1e-3  # on the line (1 mm)
     got = fly_default("empty_room")
-    assert got["duration"] == pytest.approx(np.sqrt(c * length / a), rel=5e-3)
+    assert got["duration"] == pytest.approx(T, rel=1e-9)
     assert got["path_length"] == pytest.approx(length, rel=1e-9)
 
 

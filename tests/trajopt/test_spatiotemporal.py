@@ -23,7 +23,7 @@ from quadlab.trajopt.spatiotemporal import (
     check_solution,
     solve_corridor,
 )
-from quadlab.trajopt.spatiotemporal.minco import minco_rhs, minco_system, snap_cost_matrix
+from quadlab.trajopt.spatiotemporal.minco import MincoSystem, snap_cost_matrix
 from quadlab.trajopt.verify import verify_trajectory
 
 LIMITS = DynamicLimits(thrust_fraction=0.8, max_tilt=1.047, max_speed=6.0, max_body_rate=30.0)
@@ -63,10 +63,45 @@ def test_minco_is_the_qp_layers_minimum_snap(seed):
     wps = np.cumsum(rng.normal(size=(S + 1, 3)), axis=0)
     times = rng.uniform(0.3, 2.0, S)
     ref = solve(MinDerivativeProblem(wps, times, 4)).trajectory.coeffs[:, :, :3]
-    M = np.array(ca.DM(ca.Function("M", [], [minco_system(ca.DM(times), S)])()["o0"]))
-    B = np.array(minco_rhs(wps[0], ca.DM(wps[1:-1]), wps[-1], S))
-    c = np.linalg.solve(M, B).reshape(S, 8, 3)
+    minco = MincoSystem(S)
+    c = minco.coefficients(times, wps[0], wps[1:-1], wps[-1]).reshape(S, 8, 3)
     np.testing.assert_allclose(c, ref, atol=1e-7 * max(1.0, np.abs(ref).max()))
+    # the banded solve is the dense system's solution
+    dense = np.linalg.solve(minco.matrix(times), minco.rhs(wps[0], wps[1:-1], wps[-1]))
+    np.testing.assert_allclose(c.reshape(-1, 3), dense, atol=1e-9 * max(1.0, np.abs(ref).max()))
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 8), st.integers(0, 2**31 - 1))
+def test_minco_adjoint_is_the_gradient(S, seed):
+    # J(q, T) = sum(W * c(q, T)) for a random W: the adjoint's gradient against central
+    # finite differences (step 1e-6; agreement 1e-5 relative to the gradient's size)
+    rng = np.random.default_rng(seed)
+    minco = MincoSystem(S)
+    start, goal = rng.normal(size=3), rng.normal(size=3)
+    q = rng.normal(size=(S - 1, 3))
+    T = rng.uniform(0.3, 1.5, S)
+    W = rng.normal(size=(8 * S, 3))
+
+    def J(q: np.ndarray, T: np.ndarray) -> float:
+        return float(np.sum(W * minco.coefficients(T, start, q, goal)))
+
+    gq, gT = minco.adjoint(T, minco.coefficients(T, start, q, goal), W)
+    h = 1e-6
+    fd_T = np.array([(J(q, T + h * e) - J(q, T - h * e)) / (2 * h) for e in np.eye(S)])
+    fd_q = np.zeros_like(q)
+    for idx in np.ndindex(q.shape):
+        d = np.zeros_like(q)
+        d[idx] = h
+        fd_q[idx] = (J(q + d, T) - J(q - d, T)) / (2 * h)
+    scale = max(1.0, np.abs(fd_T).max(), np.abs(fd_q).max() if q.size else 0.0)
+    np.testing.assert_allclose(gT, fd_T, atol=1e-5 * scale)
+    np.testing.assert_allclose(gq, fd_q, atol=1e-5 * scale)
+
+
+def test_minco_rejects_a_bad_piece_count():
+    with pytest.raises(TrajoptError, match="pieces >= 1"):
+        MincoSystem(0)
 
 
 def test_snap_cost_matrix_is_the_integral_of_snap_squared():
@@ -140,8 +175,12 @@ def test_an_infeasible_problem_is_a_solver_error_not_a_trajectory():
             r"box 0 .* thin: it cannot keep the tracking budget's 0\.600 m",
         ),
         (
-            {"start": [0.01, 0.5, 0.5], "budget": TrackingBudget(floor=0.05)},
-            r"the start \[0\.01, 0\.5, 0\.5\] is 0\.010 m from its corridor box's face",
+            {"goal": [1.99, 0.5, 0.5], "budget": TrackingBudget(floor=0.05)},
+            r"the goal \[1\.99, 0\.5, 0\.5\] is 0\.010 m from its corridor box's face",
+        ),
+        (
+            {"start": [-0.01, 0.5, 0.5]},
+            r"the start \[-0\.01, 0\.5, 0\.5\] is -0\.010 m from its corridor box's face",
         ),
         (
             {"budget": TrackingBudget(extra=(0.1,))},

@@ -5,12 +5,17 @@ weight; every limit and the corridor (shrunk by the tracking budget) hold by the
 property of Bernstein coefficients, so between samples too.
 
 ``problem.CorridorProblem`` states it (checked at construction), ``budget.TrackingBudget``
-the clearance a controller's tracking error needs, ``casadi_backend.solve_corridor`` solves
-it (MINCO joins and durations, exact casadi gradients, penalties under L-BFGS-B, every
-result re-checked exactly), ``solution.CorridorSolution`` holds the result.
+the clearance a controller's tracking error needs, ``minco.MincoSystem`` the pieces through
+given joins and durations and its adjoint, ``casadi_backend.solve_corridor`` solves it
+(exact gradients, penalties under L-BFGS-B, every result re-checked exactly),
+``solution.CorridorSolution`` holds the result.
 
-Status (issue 14, first part): correct by construction and checked, but not yet fast
-(0.3-14 s on the lab's maps) nor wired into ``quadlab trajectory``; see the README.
+``point_mass.PointMassProblem`` and ``ipopt_backend.solve_point_mass`` give the physical
+limit through the same corridor (a point mass under the thrust ball, IPOPT).
+
+Status (issue 14): correct by construction and checked, 0.4-8 s on the lab's maps (more
+for many pieces); used by ``experiments.flight_ready`` and so by ``quadlab trajectory
+--optimize-time``.
 """
 
 from quadlab.trajopt.spatiotemporal.budget import TrackingBudget

@@ -7,13 +7,15 @@ w_n whose acceleration lags by tau, the error is about (tau / w_n^2) |jerk|; a t
 mass error of a fraction d leaves about d |a + g e_z| / w_n^2 until the integrator removes
 it. Gusts and motion-capture noise add a floor. So on piece i the trajectory keeps
 
-    e_i = floor + jerk_gain * J_i + accel_gain * A_i + extra_i
+    e_i = floor + extra_i + scale_i * (jerk_gain * J_i + accel_gain * A_i)
 
 from every face of its corridor box (obstacles and room walls alike), where J_i and A_i bound
 |jerk| and |acceleration| on piece i and the one before it (the error lags its cause). The
 optimiser trades them: where the box leaves room it may be aggressive, where it does not it
-spends time. ``extra`` is added per piece where a certificate finds the model short (the
-certify-and-tighten loop of issue 14, not built yet). The gains are not calibrated yet.
+spends time. Where a certificate finds the model short on a piece, the certify-and-tighten
+loop (``experiments.flight_ready``) raises that piece's ``extra`` where its box has room
+and its ``scale`` (the gains' weight there, so the optimiser must slow it) where it does
+not. Calibrated gains per controller: ``control.budgets``.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from quadlab.trajopt.errors import TrajoptError
 
 @dataclass(frozen=True)
 class TrackingBudget:
-    """Predicted tracking error e = floor + jerk_gain |j| + accel_gain |a| (+ extra per piece).
+    """Predicted tracking error e = floor + extra + scale (jerk_gain |j| + accel_gain |a|),
+    extra and scale per piece.
 
     Attributes:
         floor: m, the error with no manoeuvre (gusts, noise, steady offsets).
@@ -34,12 +37,14 @@ class TrackingBudget:
         accel_gain: s^2, metres of error per m/s^2 of acceleration (model error / w_n^2).
         extra: per-piece additions, m (empty: none); longer or shorter than the pieces is an
             error at solve time.
+        scale: per-piece factors >= 1 of the gains (empty: all 1); same length rule.
     """
 
     floor: float = 0.0
     jerk_gain: float = 0.0
     accel_gain: float = 0.0
     extra: tuple[float, ...] = field(default=())
+    scale: tuple[float, ...] = field(default=())
 
     def __post_init__(self) -> None:
         for f in ("floor", "jerk_gain", "accel_gain"):
@@ -50,6 +55,10 @@ class TrackingBudget:
         if not all(np.isfinite(x) and x >= 0 for x in ex):
             raise TrajoptError(f"budget.extra must be numbers >= 0 m, got {self.extra}")
         object.__setattr__(self, "extra", ex)
+        sc = tuple(float(x) for x in self.scale)
+        if not all(np.isfinite(x) and x >= 1 for x in sc):
+            raise TrajoptError(f"budget.scale must be numbers >= 1, got {self.scale}")
+        object.__setattr__(self, "scale", sc)
 
     def extras(self, pieces: int) -> np.ndarray:
         """(pieces,) the per-piece additions, m."""
@@ -60,3 +69,13 @@ class TrackingBudget:
                 f"budget.extra has {len(self.extra)} values for a corridor of {pieces} boxes"
             )
         return np.array(self.extra)
+
+    def scales(self, pieces: int) -> np.ndarray:
+        """(pieces,) the per-piece gain factors."""
+        if not self.scale:
+            return np.ones(pieces)
+        if len(self.scale) != pieces:
+            raise TrajoptError(
+                f"budget.scale has {len(self.scale)} values for a corridor of {pieces} boxes"
+            )
+        return np.array(self.scale)

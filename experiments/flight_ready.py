@@ -1,0 +1,339 @@
+"""Flight-ready trajectories: optimised against a tracking budget, then certified, and the
+budget tightened where a certificate fails (issue 14).
+
+One round: the corridor optimiser (``trajopt.spatiotemporal``) solves the trajectory that
+keeps the budget e_i = floor + extra_i + scale_i (jerk_gain J_i + accel_gain A_i) from every
+face of its corridor (which keeps the margin from every obstacle and lies in the room); the
+scenario set (``control.scenarios``) flies it. The budget starts from the calibrated one of
+the set's first setup (``control.budgets``: the primary controller, as the command line
+names quadlab's first): starting from the envelope of all would let the loosest one
+(RotorPy's SE3Control, whose envelope is set by its saturated flights, 10x the others') slow
+every piece of every map, where the rounds slow only the pieces where its flights fall
+short (test_maze across report and rotorpy: 6.2 s from report's budget, 9.1 s from the
+envelope of both). Each flown sample is attributed to the piece
+of its nearest reference point; a piece whose samples miss the margin or the room by s m
+is asked for s + TIGHTEN_STEP more budget (through its gain factor, so the optimiser keeps
+further from the faces or slows it, or its extra where the budget has no gain part); a
+flight that lost control lowers the tilt limit by TILT_BACKOFF; and the problem is solved
+again from the last joins. After
+at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
+stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
+scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
+a scenario fails without falling short anywhere (it does not settle at the goal), or a
+two rounds in a row bring neither fewer failing scenarios nor a worst clearance 1 mm higher
+(e.g. a hover at the goal that sags closer than the margin).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from quadlab.control.budgets import budget_for
+from quadlab.control.scenarios import Certificate, ScenarioSpec, certify
+from quadlab.maps import World
+from quadlab.planners import NoPathError, PlanResult, plan
+from quadlab.trajopt import TrajoptError
+from quadlab.trajopt.corridor import grow_corridor, with_end_boxes
+from quadlab.trajopt.limits import DynamicLimits
+from quadlab.trajopt.spatiotemporal import (
+    CorridorProblem,
+    CorridorSolution,
+    TrackingBudget,
+    solve_corridor,
+)
+
+TIGHTEN_STEP = 0.01
+"""m added beyond a piece's measured shortfall when its budget is tightened."""
+GUIDE_WIDENING = (0.10, 0.05, 0.0)
+"""m the guide path keeps beyond the corridor's margin, tried in order (a path with room
+to spare gives few large boxes; ``trajopt.corridor.grow_corridor``)."""
+
+
+MAX_BOXES = 31
+"""Pieces a flight-ready trajectory has at most (the Crazyflie's 31 without a refit): the
+corridor's boxes along the path and up to two around its ends."""
+
+
+class NotFlightReadyError(TrajoptError):
+    """The certify-and-tighten rounds ended without a flight-ready trajectory."""
+
+
+@dataclass(frozen=True)
+class Round:
+    """One optimise-and-certify round: duration (s), worst scenario clearance (m), whether
+    it was flight-ready, and the optimisation and certification wall times (s)."""
+
+    duration: float
+    worst_clearance: float
+    flight_ready: bool
+    optimisation_time: float
+    certification_time: float
+
+
+@dataclass(frozen=True, eq=False)
+class FlightReady:
+    """A certified trajectory: its guide plan, corridor (S, 6), the last solution, its
+    certificate, the budget and limits it was solved with, and the rounds it took."""
+
+    plan: PlanResult
+    boxes: np.ndarray
+    solution: CorridorSolution
+    certificate: Certificate
+    budget: TrackingBudget
+    limits: DynamicLimits
+    rounds: list[Round] = field(default_factory=list)
+
+    @property
+    def optimisation_time(self) -> float:
+        """s over all rounds (corridor and solves)."""
+        return sum(r.optimisation_time for r in self.rounds)
+
+    @property
+    def certification_time(self) -> float:
+        """s over all rounds."""
+        return sum(r.certification_time for r in self.rounds)
+
+    def summary(self) -> dict:
+        """JSON-ready figures."""
+        w = self.certificate.worst
+        return {
+            "flight_ready": self.certificate.flight_ready,
+            "scenarios": len(self.certificate.results),
+            "worst_scenario": w.scenario.label,
+            "worst_clearance": w.min_clearance,
+            "rounds": len(self.rounds),
+            "optimisation_time": self.optimisation_time,
+            "certification_time": self.certification_time,
+            "pieces": len(self.boxes),
+            "max_budget": float(self.solution.budget.max()),
+            "max_tilt": self.limits.max_tilt,
+        }
+
+
+def corridor_for(
+    world: World, margin: float, method: str = "astar", **plan_options: object
+) -> tuple[PlanResult, np.ndarray, np.ndarray]:
+    """(guide plan, joins (S - 1, 3), boxes (S, 6)): a path planned GUIDE_WIDENING wider than
+    ``margin`` where the map and the endpoints allow, the corridor grown along it, and
+    boxes around its ends where they leave the endpoints more room
+    (``trajopt.corridor.with_end_boxes``).
+
+    Raises:
+        NoPathError: no path keeps even ``margin``; TrajoptError: no corridor along it.
+    """
+    s = plan_options.get("start", world.start)
+    g = plan_options.get("goal", world.goal)
+    ends = np.inf
+    if s is not None and g is not None:
+        ends = min(float(world.clearance(s)), float(world.clearance(g))) - 1e-3
+    error: Exception | None = None
+    for widen in GUIDE_WIDENING:
+        pm = max(margin, min(margin + widen, ends))
+        try:
+            p = plan(world, method=method, margin=pm, shortcut=True, **plan_options)
+            joins, boxes = grow_corridor(world, p.path, margin, max_boxes=MAX_BOXES - 2)
+            joins, boxes = with_end_boxes(world, joins, boxes, p.path[0], p.path[-1], margin)
+        except (NoPathError, TrajoptError) as exc:
+            error = exc
+            continue
+        return p, joins, boxes
+    raise error  # type: ignore[misc]
+
+
+def flight_ready_trajectory(
+    world: World,
+    margin: float = 0.25,
+    limits: DynamicLimits | None = None,
+    spec: ScenarioSpec | None = None,
+    *,
+    budget: TrackingBudget | None = None,
+    method: str = "astar",
+    rounds: int = 6,
+    processes: int = 2,
+    **plan_options: object,
+) -> FlightReady:
+    """Optimise, certify and tighten until flight-ready (see the module's docstring).
+
+    Args:
+        world: the World (its start and goal unless ``start``/``goal`` are given).
+        margin: m every scenario's flight keeps from every obstacle.
+        limits: DynamicLimits of the trajectory (default: the pipeline's aggressive ones,
+            against the firmware's thrust ceiling when the set flies a firmware loop).
+        spec: the ScenarioSpec (default: ``ScenarioSpec()``).
+        budget: the starting TrackingBudget (default: the calibrated budget of the set's
+            first setup, ``control.budgets.budget_for``; the rounds tighten it where any
+            setup's flights fall short).
+        method: planner of the guide path; plan_options: passed to it.
+        rounds: most optimise-and-certify rounds.
+        processes: certification worker processes.
+
+    Raises:
+        NotFlightReadyError: still failing after ``rounds`` (the worst scenario named), or
+            the tightened budget no longer fits the corridor.
+        NoPathError, TrajoptError, SolverError: no guide path, corridor or solution.
+    """
+    from quadlab.experiments.pipeline import loop_limits
+
+    spec = spec or ScenarioSpec()
+    lim = limits or loop_limits(spec.setups)
+    t0 = time.perf_counter()
+    p, joins, boxes = corridor_for(world, margin, method, **plan_options)
+    start = np.asarray(plan_options.get("start", world.start), float)
+    goal = np.asarray(plan_options.get("goal", world.goal), float)
+    bud = budget or budget_for(spec.setups[:1])
+    history: list[Round] = []
+    corridor_time = time.perf_counter() - t0
+    durations = None
+    failing: list[int] = []
+    for _ in range(rounds):
+        t1 = time.perf_counter()
+        problem = _problem(world, boxes, start, goal, lim, bud)
+        sol = solve_corridor(problem, joins=joins, durations=durations)
+        t2 = time.perf_counter()
+        cert = certify(sol.trajectory, world, spec, margin, processes=processes)
+        t3 = time.perf_counter()
+        history.append(
+            Round(
+                sol.trajectory.duration,
+                cert.worst.min_clearance,
+                cert.flight_ready,
+                t2 - t1 + corridor_time,
+                t3 - t2,
+            )
+        )
+        corridor_time = 0.0
+        if cert.flight_ready:
+            return FlightReady(p, boxes, sol, cert, bud, lim, history)
+        failing.append(sum(not r.keeps(margin) for r in cert.results))
+        if len(history) > 2 and not any(
+            failing[k] < failing[k - 1]
+            or history[k].worst_clearance >= history[k - 1].worst_clearance + 1e-3
+            for k in (-1, -2)
+        ):
+            raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
+        shortfall, lost_control = _round_shortfall(world, cert, sol.trajectory, margin)
+        if lost_control:
+            lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
+        if np.any(shortfall >= 0):
+            bud = _tightened(bud, shortfall, sol.budget)
+        traj = sol.trajectory
+        joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
+        durations = sol.durations
+    w = cert.worst
+    raise NotFlightReadyError(
+        f"{world.name}: not flight-ready after {rounds} rounds; worst scenario {w.scenario.label} "
+        f"({w.status}, clearance {w.min_clearance:.3f} m"
+        + ("" if w.inside_room else ", left the room")
+        + f", margin {margin:g} m)"
+    )
+
+
+TILT_BACKOFF = 0.85
+"""Factor on the tilt limit for the next round when a flight lost control (a loop that
+turns the vehicle over near full thrust and tilt: the report controller at 100 Hz on
+over_under, at 500 Hz with 5 % less thrust on maze_2026_2; 60 to 46 degrees fixed both
+for 1-4 % more flight time, where the budget, which acts on clearance, could not)."""
+SAMPLE_TOLERANCE = 0.006
+"""m: a flown sample within this of missing the margin counts as short when its flight
+missed it (the exact clearance is taken between samples, up to 6 m/s x 2 ms apart, and
+clearance is 1-Lipschitz, so the closest point lies within half a step of a sample)."""
+
+
+def _round_shortfall(
+    world: World, cert: Certificate, trajectory: object, margin: float
+) -> tuple[np.ndarray, bool]:
+    """((S,) m each piece fell short by in the failing scenarios, -inf where none did;
+    whether a flight lost control). A flight that came closer than the margin or left the
+    room counts on the pieces whose samples came within SAMPLE_TOLERANCE of it.
+    NotFlightReadyError for a flight that failed otherwise (it did not settle at the
+    goal): neither a tighter budget nor gentler limits can help."""
+    out = np.full(len(trajectory.breaks) - 1, -np.inf)
+    lost_control = False
+    for r in cert.results:
+        if r.keeps(margin):
+            continue
+        one = Certificate(margin, [r], world).piece_shortfall(trajectory)
+        if r.min_clearance < margin or not r.inside_room:
+            near = one > -SAMPLE_TOLERANCE
+            out[near] = np.maximum(out[near], np.maximum(one[near], 0.0))
+        elif r.status == "diverged":
+            lost_control = True
+        else:
+            raise NotFlightReadyError(
+                f"{world.name}: scenario {r.scenario.label} {r.status} without coming closer "
+                f"than the margin or leaving the room (clearance {r.min_clearance:.3f} m): "
+                "a tighter budget cannot help (a loop that cannot settle within "
+                "control.simulator.GOAL_TOLERANCE of the goal, e.g. a steady hover offset)"
+            )
+    return out, lost_control
+
+
+def _stalled(world: World, cert: Certificate, duration: float, margin: float) -> str:
+    """Why tightening stopped helping: the worst scenario, when and where it fell short."""
+    w = cert.worst
+    t = w.worst_time(world, margin)
+    k = int(np.searchsorted(w.t, t)) if len(w.t) else 0
+    where = np.round(w.positions[min(k, len(w.positions) - 1)], 3).tolist() if len(w.t) else "?"
+    if t <= duration:
+        when = f"at t = {t:.2f} s"
+    elif w.status == "completed":
+        when = (
+            f"{t - duration:.2f} s after the trajectory ended, hovering at the goal (a steady "
+            "offset no trajectory removes: the goal needs more clearance than the margin)"
+        )
+    else:
+        when = f"{t - duration:.2f} s after the trajectory ended (overshooting the goal)"
+    return (
+        f"{world.name}: a tighter budget stopped helping; worst scenario {w.scenario.label} "
+        f"({w.status}, clearance {w.min_clearance:.3f} m"
+        + ("" if w.inside_room else ", left the room")
+        + f", margin {margin:g} m) at {where}, {when}"
+    )
+
+
+def _tightened(
+    budget: TrackingBudget, shortfall: np.ndarray, predicted: np.ndarray
+) -> TrackingBudget:
+    """The budget asking shortfall_i + TIGHTEN_STEP more of each piece that fell short
+    (shortfall_i >= 0; ``predicted`` (S,) the budgets the trajectory was solved with):
+    through its gain factor, and the piece before it (whose jerk and acceleration its
+    budget covers), where the budget has a gain part (at the same jerk and acceleration it
+    then predicts that much more, so the optimiser keeps further from the faces or slows
+    down), else through its ``extra``."""
+    S = len(predicted)
+    extra = budget.extras(S).copy()
+    scale = budget.scales(S).copy()
+    gain_part = predicted - budget.floor - extra
+    for i in np.nonzero(shortfall >= 0)[0]:
+        more = shortfall[i] + TIGHTEN_STEP
+        if gain_part[i] > 1e-3:
+            factor = (gain_part[i] + more) / gain_part[i]
+            # the piece before it too: a flight's error lags its cause (the budget's J_i and
+            # A_i cover piece i - 1 as well), so a corner is entered slower
+            for k in range(max(i - 1, 0), i + 1):
+                scale[k] = max(scale[k], budget.scales(S)[k] * factor)
+        else:
+            extra[i] += more
+    return replace(budget, extra=tuple(extra), scale=tuple(scale))
+
+
+def _problem(
+    world: World,
+    boxes: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    limits: DynamicLimits,
+    budget: TrackingBudget,
+) -> CorridorProblem:
+    """The round's CorridorProblem; NotFlightReadyError when a tightened budget no longer
+    fits its corridor (the problem's own check says where)."""
+    try:
+        return CorridorProblem(boxes, start, goal, limits, budget)
+    except TrajoptError as exc:
+        if not (budget.extra or budget.scale):
+            raise
+        raise NotFlightReadyError(
+            f"{world.name}: the budget the scenarios need no longer fits the corridor: {exc}"
+        ) from None

@@ -1,0 +1,184 @@
+"""Flight-ready trajectories: the certify-and-tighten loop, the budget calibration's fit,
+the calibrated budgets' combination, and the corridor's end boxes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from quadlab.control.budgets import CALIBRATED, budget_for
+from quadlab.control.errors import ControlError
+from quadlab.control.scenarios import ScenarioSpec
+from quadlab.experiments.calibrate_budget import fit_envelope, piece_features
+from quadlab.experiments.flight_ready import (
+    TIGHTEN_STEP,
+    NotFlightReadyError,
+    _problem,
+    _tightened,
+    corridor_for,
+    flight_ready_trajectory,
+)
+from quadlab.maps import load_world
+from quadlab.trajopt import TrajoptError
+from quadlab.trajopt.corridor import is_free, with_end_boxes
+from quadlab.trajopt.limits import DynamicLimits
+from quadlab.trajopt.spatiotemporal import TrackingBudget
+from quadlab.trajopt.verify import verify_trajectory
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(3, 40), st.integers(0, 2**31 - 1))
+def test_the_budget_fit_is_the_least_upper_envelope(n, seed):
+    # every observation is covered (1e-9 m), and no gain can be lowered by 1 % without
+    # uncovering one (the envelope is tight)
+    rng = np.random.default_rng(seed)
+    F = piece_features(rng.uniform(0, 150, n), rng.uniform(0, 15, n))
+    obs = F @ np.array([0.03, 4e-4, 6e-3]) + rng.uniform(-0.02, 0.02, n)
+    obs = np.maximum(obs, 0.0)
+    g = fit_envelope(F, obs)
+    assert np.all(g >= 0)
+    assert np.all(F @ g >= obs - 1e-9)
+    assert np.sum(F @ g) <= np.sum(F @ np.array([0.05, 4e-4, 6e-3])) + 1e-9  # a cover
+    for k in range(3):
+        if g[k] > 1e-6:
+            lower = g.copy()
+            lower[k] *= 0.99
+            assert np.any(F @ lower < obs - 1e-12)
+
+
+def test_piece_features_include_the_previous_piece():
+    F = piece_features(np.array([10.0, 2.0, 5.0]), np.array([1.0, 3.0, 2.0]))
+    np.testing.assert_array_equal(F, [[1, 10, 1], [1, 10, 3], [1, 5, 3]])
+
+
+def test_budget_for_takes_every_fields_largest_value():
+    b = budget_for(("report", "onboard:mellinger"))
+    r, m = CALIBRATED["direct:report"], CALIBRATED["onboard:mellinger"]
+    assert b.floor == max(r.floor, m.floor)
+    assert b.jerk_gain == max(r.jerk_gain, m.jerk_gain)
+    assert b.accel_gain == max(r.accel_gain, m.accel_gain)
+    with pytest.raises(ControlError, match="at least one"):
+        budget_for(())
+    with pytest.raises(ControlError, match="cannot fly the onboard loop"):
+        budget_for(("onboard:pid-typo",))
+
+
+@pytest.mark.parametrize("name", ["lab_maze_1", "lab_maze_2"])
+def test_end_boxes_leave_the_endpoints_room_and_keep_the_margin(name):
+    # lab_maze_1's start and lab_maze_2's goal lie on a face of the path's own boxes; the
+    # end boxes give them at least 0.1 m, keep the margin and overlap their neighbours
+    w = load_world(name)
+    _, joins, boxes = corridor_for(w, 0.25)
+    for point, box in ((w.start, boxes[0]), (w.goal, boxes[-1])):
+        room = min(np.min(point - box[0::2]), np.min(box[1::2] - point))
+        assert room >= 0.1
+    assert all(is_free(b, w, 0.25) for b in boxes)
+    lo = np.maximum(boxes[:-1, 0::2], boxes[1:, 0::2])
+    hi = np.minimum(boxes[:-1, 1::2], boxes[1:, 1::2])
+    assert np.all(hi - lo > 0)
+    assert np.all((joins >= lo - 1e-12) & (joins <= hi + 1e-12))
+    # nothing is added when the end box would not leave more room
+    _, b2 = with_end_boxes(w, joins, boxes, w.start, w.goal, 0.25)
+    assert len(b2) == len(boxes)
+
+
+def test_tightening_asks_each_short_piece_for_its_shortfall():
+    # piece 1 fell 0.02 m short with a gain part of 0.04 m: its gain factor grows so the same
+    # jerk and acceleration predict 0.02 + TIGHTEN_STEP more, and so does piece 0's, which
+    # leads into it; piece 2, without a gain part, gets its shortfall through its extra
+    bud = TrackingBudget(0.01, 1e-4, 1e-3, scale=(1.0, 1.0, 1.0))
+    out = _tightened(bud, np.array([-0.1, 0.02, 0.03]), np.array([0.03, 0.05, 0.01]))
+    f = (0.04 + 0.02 + TIGHTEN_STEP) / 0.04  # piece 0 too: it leads into piece 1
+    np.testing.assert_allclose(out.scale, [f, f, 1.0])
+    np.testing.assert_allclose(out.extra, [0.0, 0.0, 0.03 + TIGHTEN_STEP])
+
+
+def test_a_tightened_budget_that_no_longer_fits_its_box_is_named():
+    w = load_world("lab_maze_1")
+    boxes = np.array([[0, 1, 0, 1, 0, 1], [0.5, 2, 0, 0.3, 0, 1.0]])
+    start, goal = np.array([0.5, 0.5, 0.5]), np.array([1.5, 0.15, 0.5])
+    tight = TrackingBudget(0.05, extra=(0.0, 0.11))
+    with pytest.raises(NotFlightReadyError, match=r"no longer fits the corridor: box 1 .* thin"):
+        _problem(w, boxes, start, goal, DynamicLimits(), tight)
+    with pytest.raises(TrajoptError, match="thin") as err:  # untightened: the plain error
+        _problem(w, boxes, start, goal, DynamicLimits(), TrackingBudget(0.2))
+    assert not isinstance(err.value, NotFlightReadyError)
+
+
+def test_lab_maze_1_is_flight_ready_across_the_report_controllers_scenarios():
+    # certified: every scenario of the report controller's set (100 and 500 Hz, mass and
+    # thrust +-5 %, motor lag 30-80 ms, gusts, noise) keeps 0.25 m and the room; the
+    # trajectory itself keeps the margin plus its smallest budget (1e-6 m), and it is no
+    # slower than 2x the unbudgeted optimum measured here (1.94 s)
+    w = load_world("lab_maze_1")
+    spec = ScenarioSpec(setups=("report",))
+    r = flight_ready_trajectory(w, 0.25, spec=spec)
+    assert r.certificate.flight_ready
+    assert all(res.keeps(0.25) for res in r.certificate.results)
+    assert len(r.certificate.results) == len(spec.scenarios())
+    traj = r.solution.trajectory
+    assert verify_trajectory(w, traj, 0.25).min_clearance >= 0.25 + r.solution.budget.min() - 1e-6
+    assert traj.duration <= 2 * 1.94
+    assert r.rounds and r.rounds[-1].flight_ready
+    assert r.summary()["flight_ready"] is True
+
+
+def test_a_loop_that_cannot_settle_is_a_named_error():
+    # the firmware's Lee controller has no position integral: 8 % more or less mass than it believes
+    # leaves it hovering about 0.11 m off, beyond the goal tolerance (0.1 m), on any
+    # trajectory; every flight keeps the margin, so a tighter budget cannot help and the
+    # loop says so in its first round instead of tightening
+    pytest.importorskip("cffirmware")
+    w = load_world("lab_maze_1")
+    spec = ScenarioSpec(setups=("onboard:lee",), samples=0, mass_error=0.08, thrust_error=0.0)
+    with pytest.raises(
+        NotFlightReadyError, match=r"onboard:lee, mass [+-]8\.0% timed_out.*cannot help"
+    ):
+        flight_ready_trajectory(w, 0.25, spec=spec, rounds=3)
+
+
+# (maze_2022_2 has none: its goal is 0.301 m from a block and the report controller's hover
+# there sags 5.5 cm with 5 % less thrust; tests/experiments/test_cli_trajectory.py)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["test_maze", "maze_2022_1"])
+def test_shared_maps_are_flight_ready_or_say_why(shared_map, name):
+    # the course and the lab legs through the command's chain: certified across the direct
+    # loop's controllers (every scenario keeps 0.25 m, stays in the room and reaches the
+    # goal), at most 31 pieces, within 3x the point-mass limit; and RotorPy's own
+    # SE3Control in RotorPy's own simulator at its default 100 Hz (the issue's failures)
+    # keeps the margin inside the room and ends within 0.1 m of the goal
+    from quadlab.control.rotorpy_adapter import fly_in_rotorpy
+    from quadlab.experiments.pipeline import make_trajectory
+
+    w = load_world(shared_map(f"{name}.json"))
+    res = make_trajectory(w, "min-snap", optimize_time=True, trackable_by=("report", "rotorpy"))
+    s = res.summary()
+    assert res.kind == "min-snap-flight-ready" and s["flight_ready"] and res.check.ok
+    assert s["scenarios"] == 24 and s["worst_clearance"] >= 0.25
+    assert res.trajectory.num_segments <= 31
+    assert 1.0 < s["duration_over_point_mass"] <= 3.0
+    for rate in (100.0, 500.0):
+        x = fly_in_rotorpy(res.trajectory, w, sim_rate=rate, safety_margin=0.0)["state"]["x"]
+        assert w.segment_clearance(x[:-1], x[1:]).min() >= 0.25, rate
+        assert np.all(w.contains(x)) and np.linalg.norm(x[-1] - w.goal) < 0.1, rate
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(6))
+def test_generated_lab_mazes_are_flight_ready(seed):
+    # every generated maze has a 0.3 m route by construction, so every one must give a
+    # flight-ready trajectory across the report controller's scenarios (the 50-maze study
+    # with RotorPy's controller too: python3 -m quadlab.experiments.generated_mazes),
+    # within 31 pieces and 3x the point-mass limit through its corridor
+    from quadlab.experiments.pipeline import make_trajectory
+    from quadlab.maps.generate import lab_maze
+
+    w = lab_maze(seed)
+    res = make_trajectory(w, "min-snap", optimize_time=True, trackable_by=("report",))
+    s = res.summary()
+    assert s["flight_ready"] and s["worst_clearance"] >= 0.25 and res.check.ok
+    assert res.trajectory.num_segments <= 31
+    assert 1.0 < s["duration_over_point_mass"] <= 3.0
