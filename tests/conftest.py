@@ -98,3 +98,16 @@ def no_firmware(monkeypatch):
         return real(name, *args, **kwargs)
 
     monkeypatch.setattr(importlib, "import_module", refuse)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """The numba kernels compiled before any test runs (once per worker; nothing when the
+    cache holds them), so a command-line test's stderr never depends on whether an earlier
+    test in its worker happened to compile them (the first command after installation says
+    it is compiling, a line a one-line-error test would count)."""
+    import io
+
+    from quadlab.experiments.warmup import warm_up
+
+    warm_up(io.StringIO())
