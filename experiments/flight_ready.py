@@ -180,8 +180,7 @@ def flight_ready_trajectory(
     lim = limits or loop_limits(spec.setups)
     t0 = time.perf_counter()
     p, joins, boxes = corridor_for(world, margin, method, **plan_options)
-    start = np.asarray(plan_options.get("start", world.start), float)
-    goal = np.asarray(plan_options.get("goal", world.goal), float)
+    start, goal = p.path[0], p.path[-1]  # the planner's exact endpoints
     bud = budget or budget_for(spec.setups[:1])
     history: list[Round] = []
     corridor_time = time.perf_counter() - t0
@@ -303,8 +302,9 @@ def _tightened(
     then predicts that much more, so the optimiser keeps further from the faces or slows
     down), else through its ``extra``."""
     S = len(predicted)
+    base = budget.scales(S)
     extra = budget.extras(S).copy()
-    scale = budget.scales(S).copy()
+    scale = base.copy()
     gain_part = predicted - budget.floor - extra
     for i in np.nonzero(shortfall >= 0)[0]:
         more = shortfall[i] + TIGHTEN_STEP
@@ -313,7 +313,7 @@ def _tightened(
             # the piece before it too: a flight's error lags its cause (the budget's J_i and
             # A_i cover piece i - 1 as well), so a corner is entered slower
             for k in range(max(i - 1, 0), i + 1):
-                scale[k] = max(scale[k], budget.scales(S)[k] * factor)
+                scale[k] = max(scale[k], base[k] * factor)
         else:
             extra[i] += more
     return replace(budget, extra=tuple(extra), scale=tuple(scale))

@@ -62,20 +62,18 @@ class TrackingBudget:
 
     def extras(self, pieces: int) -> np.ndarray:
         """(pieces,) the per-piece additions, m."""
-        if not self.extra:
-            return np.zeros(pieces)
-        if len(self.extra) != pieces:
-            raise TrajoptError(
-                f"budget.extra has {len(self.extra)} values for a corridor of {pieces} boxes"
-            )
-        return np.array(self.extra)
+        return self._per_piece("extra", pieces, 0.0)
 
     def scales(self, pieces: int) -> np.ndarray:
         """(pieces,) the per-piece gain factors."""
-        if not self.scale:
-            return np.ones(pieces)
-        if len(self.scale) != pieces:
+        return self._per_piece("scale", pieces, 1.0)
+
+    def _per_piece(self, name: str, pieces: int, default: float) -> np.ndarray:
+        values = getattr(self, name)
+        if not values:
+            return np.full(pieces, default)
+        if len(values) != pieces:
             raise TrajoptError(
-                f"budget.scale has {len(self.scale)} values for a corridor of {pieces} boxes"
+                f"budget.{name} has {len(values)} values for a corridor of {pieces} boxes"
             )
-        return np.array(self.scale)
+        return np.array(values)

@@ -12,6 +12,7 @@ import numpy as np
 from quadlab.trajopt.errors import SolverError
 from quadlab.trajopt.limits import GRAVITY
 from quadlab.trajopt.spatiotemporal.point_mass import PointMassProblem, PointMassSolution
+from quadlab.trajopt.spatiotemporal.problem import box_overlaps
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 TOLERANCE = 1e-6
@@ -23,8 +24,7 @@ def _initial(problem: PointMassProblem, joins: np.ndarray | None) -> tuple[np.nd
     b = problem.boxes
     S, N = len(b), problem.intervals
     if joins is None:
-        lo = np.maximum(b[:-1, 0::2], b[1:, 0::2])
-        hi = np.minimum(b[:-1, 1::2], b[1:, 1::2])
+        lo, hi = box_overlaps(b)
         joins = 0.5 * (lo + hi)
     wps = np.vstack([problem.start, np.reshape(joins, (-1, 3)), problem.goal])
     a = np.sqrt(problem.thrust_accel**2 - GRAVITY**2)

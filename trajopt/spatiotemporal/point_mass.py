@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.limits import GRAVITY
+from quadlab.trajopt.spatiotemporal.problem import box_overlaps
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 
@@ -45,8 +46,7 @@ class PointMassProblem:
         b = np.array(self.boxes, dtype=float)
         if b.ndim != 2 or b.shape[1] != 6 or len(b) == 0 or not np.all(np.isfinite(b)):
             raise TrajoptError(f"boxes: expected finite boxes of shape (S, 6), got {b.shape}")
-        lo = np.maximum(b[:-1, 0::2], b[1:, 0::2])
-        hi = np.minimum(b[:-1, 1::2], b[1:, 1::2])
+        lo, hi = box_overlaps(b)
         gap = np.nonzero(np.any(hi <= lo, axis=1))[0]
         if len(gap):
             raise TrajoptError(f"boxes {gap[0]} and {gap[0] + 1} do not overlap: no corridor")

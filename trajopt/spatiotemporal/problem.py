@@ -65,7 +65,7 @@ class CorridorProblem:
             raise TrajoptError(f"weight must be >= 0, got {self.weight}")
         if not 0 < self.min_duration < self.max_duration:
             raise TrajoptError("durations: expected 0 < min_duration < max_duration")
-        lo, hi = _overlaps(b)
+        lo, hi = box_overlaps(b)
         gap = np.where(np.any(hi - lo <= 0, axis=1))[0]
         if len(gap):
             raise TrajoptError(f"boxes {gap[0]} and {gap[0] + 1} do not overlap: no corridor")
@@ -101,7 +101,7 @@ class CorridorProblem:
     @property
     def overlaps(self) -> tuple[np.ndarray, np.ndarray]:
         """((S - 1, 3), (S - 1, 3)) lower and upper corners of consecutive boxes' overlaps, m."""
-        return _overlaps(self.boxes)
+        return box_overlaps(self.boxes)
 
     @property
     def vertical_floor(self) -> float:
@@ -110,7 +110,9 @@ class CorridorProblem:
         return max(self.limits.min_thrust_fraction * self.limits.max_thrust_accel, 0.5 * GRAVITY)
 
 
-def _overlaps(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def box_overlaps(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """((S - 1, 3), (S - 1, 3)) lower and upper corners of consecutive (S, 6) boxes' overlaps
+    (empty where some upper <= lower)."""
     return np.maximum(boxes[:-1, 0::2], boxes[1:, 0::2]), np.minimum(
         boxes[:-1, 1::2], boxes[1:, 1::2]
     )
