@@ -1,6 +1,7 @@
 """Compiling quadlab's kernels ahead of the first real job, and saying so.
 
-The numba kernels (clearance, grid search, closed-form QP, the simulation loop) are compiled
+The numba kernels (clearance, grid search, closed-form QP, the corridor penalty, the
+simulation loop) are compiled
 on their first call after installation and cached beside their modules; later processes
 load them in well under a second. A first ``quadlab compare`` would otherwise sit silently
 for about 30-40 s on its first row (and each worker process would compile them again).
@@ -19,6 +20,7 @@ KERNELS = {
     "quadlab.planners._search_kernel": "best_first_search",
     "quadlab.trajopt.qp._closed_form_kernel": "_r4",
     "quadlab.control._kernels": "simulate_loop",
+    "quadlab.trajopt.spatiotemporal._penalty_kernel": "corridor_penalty",
 }
 """Kernel modules and one function of each whose cache index marks it compiled."""
 
@@ -51,10 +53,14 @@ def warm_up(out: TextIO = sys.stderr) -> float:
     from quadlab.control import simulate
     from quadlab.experiments.pipeline import make_trajectory
     from quadlab.maps import load_world
+    from quadlab.trajopt.spatiotemporal import CorridorProblem, solve_corridor
 
     world = load_world("empty_room")
     res = make_trajectory(world, "min-snap", optimize_time=True)
     simulate(res.trajectory, world)
+    solve_corridor(
+        CorridorProblem([[0.0, 2.0, 0.0, 2.0, 0.0, 2.0]], [0.5, 1.0, 1.0], [1.5, 1.0, 1.0])
+    )
     took = time.perf_counter() - t0
     print(f"quadlab: kernels compiled in {took:.0f} s", file=out, flush=True)
     return took

@@ -73,7 +73,7 @@ def test_the_empty_room_flies_the_line_between_its_closed_forms():
     from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
     from quadlab.maps import load_world
     from quadlab.trajopt.basis import control_point_matrix
-    from quadlab.trajopt.spatiotemporal.casadi_backend import SUBDIVISIONS, TIGHTENING
+    from quadlab.trajopt.spatiotemporal.lbfgs_backend import SUBDIVISIONS, TIGHTENING
 
     w = load_world("empty_room")
     d = w.goal - w.start

@@ -3,7 +3,6 @@ computations, its problem's checks, and solved trajectories re-checked by the ma
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -23,7 +22,7 @@ from quadlab.trajopt.spatiotemporal import (
     check_solution,
     solve_corridor,
 )
-from quadlab.trajopt.spatiotemporal.minco import MincoSystem, snap_cost_matrix
+from quadlab.trajopt.spatiotemporal.minco import MincoSystem
 from quadlab.trajopt.verify import verify_trajectory
 
 LIMITS = DynamicLimits(thrust_fraction=0.8, max_tilt=1.047, max_speed=6.0, max_body_rate=30.0)
@@ -102,17 +101,6 @@ def test_minco_adjoint_is_the_gradient(S, seed):
 def test_minco_rejects_a_bad_piece_count():
     with pytest.raises(TrajoptError, match="pieces >= 1"):
         MincoSystem(0)
-
-
-def test_snap_cost_matrix_is_the_integral_of_snap_squared():
-    rng = np.random.default_rng(3)
-    c = rng.normal(size=8)
-    T = 0.7
-    H = np.array(ca.DM(snap_cost_matrix(ca.DM(T))))
-    snap = np.polynomial.polynomial.polyder(c, 4)
-    t = np.linspace(0, T, 20001)
-    integral = np.trapezoid(np.polynomial.polynomial.polyval(t, snap) ** 2, t)
-    assert c @ H @ c == pytest.approx(integral, rel=1e-6)
 
 
 def _lab_problem(budget: TrackingBudget | None = None, world: str = "window_wall"):

@@ -6,8 +6,9 @@ property of Bernstein coefficients, so between samples too.
 
 ``problem.CorridorProblem`` states it (checked at construction), ``budget.TrackingBudget``
 the clearance a controller's tracking error needs, ``minco.MincoSystem`` the pieces through
-given joins and durations and its adjoint, ``casadi_backend.solve_corridor`` solves it
-(exact gradients, penalties under L-BFGS-B, every result re-checked exactly),
+given joins and durations and its adjoint, ``lbfgs_backend.solve_corridor`` solves it
+(exact gradients from a compiled kernel, penalties under L-BFGS-B, every result
+re-checked exactly),
 ``solution.CorridorSolution`` holds the result.
 
 ``point_mass.PointMassProblem`` and ``ipopt_backend.solve_point_mass`` give the physical
@@ -19,7 +20,7 @@ for many pieces); used by ``experiments.flight_ready`` and so by ``quadlab traje
 """
 
 from quadlab.trajopt.spatiotemporal.budget import TrackingBudget
-from quadlab.trajopt.spatiotemporal.casadi_backend import check_solution, solve_corridor
+from quadlab.trajopt.spatiotemporal.lbfgs_backend import check_solution, solve_corridor
 from quadlab.trajopt.spatiotemporal.problem import CorridorProblem
 from quadlab.trajopt.spatiotemporal.solution import CorridorSolution
 

@@ -10,11 +10,12 @@ end's derivatives 0..3. For a function J(c, T), with M^T lam = dJ/dc,
 
     dJ/dq_j = lam[row of join j],   dJ/dT_i = dJ/dT_i (explicit) - lam^T (dM/dT_i) c,
 
-one banded solve each way (GCOPTER's evaluation; ``MincoSystem``).
+one banded LU factorisation and a solve each way (GCOPTER's evaluation; ``MincoSystem``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from math import factorial
 
 import numpy as np
@@ -53,13 +54,22 @@ class MincoSystem:
         self._lower = int(np.max(self._rows - self._cols))
         self._upper = int(np.max(self._cols - self._rows))
         self._join_rows = 4 + 8 * np.arange(S - 1)
+        # the entries that vary with T, and where every entry sits in LAPACK's band layout
+        var = (self._piece >= 0) & (self._power > 0)
+        self._var_rows, self._var_cols, self._var_piece = (
+            self._rows[var],
+            self._cols[var],
+            self._piece[var],
+        )
+        self._var_dcoef = self._coef[var] * self._power[var]
+        self._var_dpower = self._power[var] - 1
+        self._band_flat = np.ravel_multi_index(
+            (self._lower + self._upper + self._rows - self._cols, self._cols),
+            (2 * self._lower + self._upper + 1, 8 * S),
+        )
 
-    def _values(self, T: np.ndarray, derivative: bool = False) -> np.ndarray:
-        Tp = np.where(self._piece >= 0, T[np.maximum(self._piece, 0)], 1.0)
-        if derivative:
-            return np.where(
-                self._power > 0, self._coef * self._power * Tp ** (self._power - 1), 0.0
-            )
+    def _values(self, T: np.ndarray) -> np.ndarray:
+        Tp = np.concatenate([[1.0], T])[self._piece + 1]
         return self._coef * Tp**self._power
 
     def matrix(self, T: np.ndarray) -> np.ndarray:
@@ -76,47 +86,64 @@ class MincoSystem:
         B[8 * self.pieces - 4] = goal
         return B
 
-    def _banded(self, T: np.ndarray, transpose: bool) -> tuple[tuple[int, int], np.ndarray]:
-        lo, up = (self._upper, self._lower) if transpose else (self._lower, self._upper)
-        r, c = (self._cols, self._rows) if transpose else (self._rows, self._cols)
-        ab = np.zeros((lo + up + 1, 8 * self.pieces))
-        ab[up + r - c, c] = self._values(T)
-        return (lo, up), ab
-
-    def coefficients(
-        self, T: np.ndarray, start: np.ndarray, joins: np.ndarray, goal: np.ndarray
-    ) -> np.ndarray:
-        """(8S, 3) the minimum-snap coefficients through ``joins`` at durations ``T`` (S,)."""
-        from scipy.linalg import solve_banded
-
-        bands, ab = self._banded(np.asarray(T, float), False)
-        return solve_banded(bands, ab, self.rhs(start, joins, goal), check_finite=False)
-
-    def adjoint(
-        self, T: np.ndarray, c: np.ndarray, grad_c: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(dJ/dq (S - 1, 3), the implicit part of dJ/dT (S,)) for dJ/dc ``grad_c`` (8S, 3)
-        at the solution ``c`` of M(T) c = B(q)."""
-        from scipy.linalg import solve_banded
+    def factor(self, T: np.ndarray) -> MincoFactor:
+        """M(T) factorised once (LAPACK's banded LU with partial pivoting, ``gbtrf``), for
+        ``coefficients`` and ``adjoint`` at the same durations T (S,)."""
+        from scipy.linalg import lapack
 
         T = np.asarray(T, float)
-        bands, ab = self._banded(T, True)
-        lam = solve_banded(bands, ab, grad_c, check_finite=False)
+        lo, up = self._lower, self._upper
+        ab = np.zeros((2 * lo + up + 1, 8 * self.pieces))
+        ab.flat[self._band_flat] = self._values(T)
+        lu, piv, info = lapack.dgbtrf(ab, lo, up)
+        if info != 0:
+            raise TrajoptError(f"MINCO's system is singular at durations {T.tolist()}")
+        return MincoFactor(T, lu, piv)
+
+    def coefficients(
+        self,
+        T: np.ndarray,
+        start: np.ndarray,
+        joins: np.ndarray,
+        goal: np.ndarray,
+        factor: MincoFactor | None = None,
+    ) -> np.ndarray:
+        """(8S, 3) the minimum-snap coefficients through ``joins`` at durations ``T`` (S,)
+        (``factor``: ``self.factor(T)`` when already computed)."""
+        f = factor or self.factor(T)
+        return self._solve(f, self.rhs(start, joins, goal), 0)
+
+    def adjoint(
+        self,
+        T: np.ndarray,
+        c: np.ndarray,
+        grad_c: np.ndarray,
+        factor: MincoFactor | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(dJ/dq (S - 1, 3), the implicit part of dJ/dT (S,)) for dJ/dc ``grad_c`` (8S, 3)
+        at the solution ``c`` of M(T) c = B(q) (``factor``: ``self.factor(T)``)."""
+        T = np.asarray(T, float)
+        f = factor or self.factor(T)
+        lam = self._solve(f, np.asarray(grad_c, float), 1)
         grad_q = lam[self._join_rows]
-        dv = self._values(T, derivative=True)
-        contrib = dv * np.einsum("ek,ek->e", lam[self._rows], c[self._cols])
-        keep = self._piece >= 0
-        grad_T = -np.bincount(self._piece[keep], contrib[keep], minlength=self.pieces)
+        dv = self._var_dcoef * T[self._var_piece] ** self._var_dpower
+        contrib = dv * np.einsum("ek,ek->e", lam[self._var_rows], c[self._var_cols])
+        grad_T = -np.bincount(self._var_piece, contrib, minlength=self.pieces)
         return grad_q, grad_T
 
+    def _solve(self, f: MincoFactor, rhs: np.ndarray, trans: int) -> np.ndarray:
+        from scipy.linalg import lapack
 
-def snap_cost_matrix(T):
-    """(8, 8) casadi H(T) with c^T H c = integral_0^T (d^4 p / dt^4)^2 dt of one piece."""
-    import casadi as ca
+        x, info = lapack.dgbtrs(f.lu, self._lower, self._upper, rhs, f.pivots, trans=trans)
+        if info != 0:
+            raise TrajoptError(f"MINCO's banded solve failed (LAPACK info {info})")
+        return x
 
-    H = ca.SX.zeros(8, 8)
-    for a in range(4, 8):
-        for b in range(4, 8):
-            e = a + b - 7
-            H[a, b] = falling(a, 4) * falling(b, 4) * T**e / e
-    return H
+
+@dataclass(frozen=True, eq=False)
+class MincoFactor:
+    """M(T)'s banded LU factors (LAPACK ``gbtrf``'s layout) at durations T (S,)."""
+
+    durations: np.ndarray
+    lu: np.ndarray
+    pivots: np.ndarray

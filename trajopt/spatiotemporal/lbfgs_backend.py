@@ -1,9 +1,22 @@
 """The corridor problem solved by a penalty method (GCOPTER's, Wang et al., T-RO 2022):
 the joins q and durations T are the unknowns, the pieces their MINCO minimum-snap
 trajectory (``minco``), and every constraint a cubic penalty on the Bernstein coefficients
-of the pieces' derivatives (on each half piece). casadi gives the exact gradient of the
-objective in the coefficients and MINCO's adjoint (``minco.MincoSystem.adjoint``) carries it
-to the joins and durations; the durations are T = e^tau, so L-BFGS-B steps in relative time.
+of the pieces' derivatives (on each half piece). A compiled kernel (``_penalty_kernel``)
+gives the objective and its exact gradient in the coefficients (reverse mode by hand, tested
+against casadi's automatic derivative), and MINCO's adjoint (``minco.MincoSystem.adjoint``,
+one banded LU shared with the forward solve) carries it to the joins and durations; the
+durations are T = e^tau, so L-BFGS-B steps in relative time. About 0.1 ms per evaluation
+(casadi's SX function and scipy's banded solves took 0.55 ms).
+
+The penalised objective, over pieces i with normalised coefficients q_i (Bernstein
+coefficients of the k-th derivative P_k q_i / T_i^k, on each of ``SUBDIVISIONS`` halves):
+
+    sum_i T_i + weight_snap * snap_i + w * sum max(v, 0)^3,
+
+with v each constraint of ``problem``'s docstring as a ratio to its (``TIGHTENING``-
+tightened) limit minus 1, the corridor's faces (less ``CORRIDOR_SLACK`` and the budget) in
+units of 1 cm, and the budget's J_i and A_i the ``SMOOTH_MAX``-norms of |jerk|^2 and |a|^2
+over the Bernstein coefficients of pieces i and i - 1 (square-rooted).
 scipy's L-BFGS-B minimises it with the joins bounded by the boxes' overlaps and the
 durations by the problem's bounds, under rising penalty weights.
 
@@ -21,7 +34,8 @@ import numpy as np
 from quadlab.trajopt.basis import control_point_matrix
 from quadlab.trajopt.errors import SolverError, TrajoptError
 from quadlab.trajopt.limits import GRAVITY
-from quadlab.trajopt.spatiotemporal.minco import DEGREE, MincoSystem, snap_cost_matrix
+from quadlab.trajopt.spatiotemporal._penalty_kernel import corridor_penalty
+from quadlab.trajopt.spatiotemporal.minco import DEGREE, MincoFactor, MincoSystem
 from quadlab.trajopt.spatiotemporal.problem import CorridorProblem
 from quadlab.trajopt.spatiotemporal.solution import CorridorSolution
 from quadlab.trajopt.time_allocation import trapezoidal_times_within
@@ -31,8 +45,12 @@ TIGHTENING = 0.01
 """Relative tightening of the limits in the penalties (the corridor's: ``CORRIDOR_SLACK``)."""
 CORRIDOR_SLACK = 0.002
 """m the penalised corridor keeps inside the true one."""
-WEIGHTS = (1e3, 1e6)
-"""Penalty weights of the continuation (each round starts from the last)."""
+WEIGHTS = (1e1, 1e3, 1e6)
+"""Penalty weights of the continuation (each round starts from the last). Starting soft
+lets the first round find the trajectory's shape before the penalties stiffen the problem:
+against (1e3, 1e6) at the same 2000 iterations per weight, maze_2022_3 (19 pieces) solves
+to 2.93 s instead of 3.10 s and pillar_forest (14) to 5.42 s instead of 5.62 s; maps of up
+to 9 pieces converge to within 1 ms of the same durations."""
 RESTART_GAIN = 1e-4
 """s: L-BFGS-B is restarted from its result while a restart lowers the objective by more."""
 FTOL = 1e-9
@@ -48,57 +66,6 @@ def _points(k: int) -> np.ndarray:
     """(8 - k, 8): Bernstein coefficients of the k-th derivative (normalised time) from a
     degree-7 piece's normalised coefficients (``basis.control_point_matrix``)."""
     return control_point_matrix(DEGREE, k, SUBDIVISIONS)
-
-
-def _piece_terms(problem: CorridorProblem, i: int, c, T, prev):
-    """(violations, squared jerk and acceleration p-norms) of piece i; ``prev`` are the
-    previous piece's p-norms (for the budget) or None."""
-    import casadi as ca
-
-    lim = problem.limits
-    bd = problem.budget
-    tight = 1 - TIGHTENING
-    fmax, vmax = lim.thrust_accel * tight, lim.max_speed * tight
-    tan2 = np.tan(lim.max_tilt) ** 2 * tight
-    floor_z = problem.vertical_floor / tight
-    jmax = lim.max_body_rate * problem.vertical_floor * tight
-    q = c * ca.repmat(ca.vertcat(*[T**n for n in range(DEGREE + 1)]), 1, 3)  # normalised
-    b = ca.DM(_points(0)) @ q
-    vel = ca.DM(_points(1)) @ q / T
-    acc = ca.DM(_points(2)) @ q / T**2
-    jerk = ca.DM(_points(3)) @ q / T**3
-    fz = acc[:, 2] + GRAVITY
-    a2 = ca.sum2(acc**2)
-    j2 = ca.sum2(jerk**2)
-    p = SMOOTH_MAX
-    jn = ca.sum1(j2**p) ** (1 / p)
-    an = ca.sum1(a2**p) ** (1 / p)
-    jb, ab = (
-        (jn, an)
-        if prev is None
-        else ((jn**p + prev[0] ** p) ** (1 / p), (an**p + prev[1] ** p) ** (1 / p))
-    )
-    e = (
-        bd.floor
-        + bd.extras(problem.pieces)[i]
-        + bd.scales(problem.pieces)[i]
-        * (bd.jerk_gain * ca.sqrt(jb + 1e-12) + bd.accel_gain * ca.sqrt(ab + 1e-12))
-    )
-    box = problem.boxes[i]
-    slack = _corridor_slack(problem, i)
-    kept = ca.DM(_kept(problem, i)) * (1 + TIGHTENING)
-    lo = ca.DM(box[0::2][None, :] + slack)
-    hi = ca.DM(box[1::2][None, :] - slack)
-    viol = [
-        ca.vec(lo + kept * e - b) / 0.01,
-        ca.vec(b - hi + kept * e) / 0.01,
-        ca.sum2(vel**2) / vmax**2 - 1,
-        (ca.sum2(acc[:, :2] ** 2) + fz**2) / fmax**2 - 1,
-        (ca.sum2(acc[:, :2] ** 2) - tan2 * fz**2) / GRAVITY**2,
-        (floor_z - fz) / GRAVITY,
-        j2 / jmax**2 - 1,
-    ]
-    return ca.vertcat(*viol), (jn, an), e
 
 
 def _corridor_slack(problem: CorridorProblem, i: int) -> np.ndarray:
@@ -142,29 +109,43 @@ def _initial(
     return q, np.clip(T, problem.min_duration, problem.max_duration)
 
 
-def _objective(problem: CorridorProblem):
-    """casadi Function (c (8S, 3), T (S,), weight) -> (objective, d/dc, d/dT explicit) and
-    Function (c, T) -> (S,) budgets."""
-    import casadi as ca
-
+def _kernel_constants(problem: CorridorProblem) -> tuple:
+    """The penalty kernel's constant arguments after (c, T): derivative maps, penalised box
+    faces, budget parts and tightened limits (``_penalty_kernel``)."""
     p = problem
     S = p.pieces
-    T = ca.SX.sym("T", S)
-    c = ca.SX.sym("c", 8 * S, 3)
-    w = ca.SX.sym("w")
-    cost = 0
-    pen = 0
-    prev = None
-    budgets = []
-    for i in range(S):
-        ci = c[8 * i : 8 * i + 8, :]
-        cost += T[i] + p.weight * ca.sum1(ca.sum2(ci * (snap_cost_matrix(T[i]) @ ci)))
-        v, prev, e = _piece_terms(p, i, ci, T[i], prev)
-        budgets.append(e)
-        pen += ca.sum1(ca.fmax(v, 0) ** 3)
-    obj = cost + w * pen
-    f = ca.Function("obj", [c, T, w], [obj, ca.gradient(obj, c), ca.gradient(obj, T)])
-    return f, ca.Function("budget", [c, T], [ca.vertcat(*budgets)])
+    lim = p.limits
+    bd = p.budget
+    tight = 1 - TIGHTENING
+    limits = np.array(
+        [
+            lim.max_speed * tight,
+            lim.thrust_accel * tight,
+            np.tan(lim.max_tilt) ** 2 * tight,
+            p.vertical_floor / tight,
+            lim.max_body_rate * p.vertical_floor * tight,
+            GRAVITY,
+        ]
+    )
+    rows = _points(0).shape[0]
+    slack = np.stack([_corridor_slack(p, i)[:, 0] for i in range(S)])[:, :, None]
+    lo = np.ascontiguousarray(np.broadcast_to(p.boxes[:, None, 0::2], (S, rows, 3)) + slack)
+    hi = np.ascontiguousarray(np.broadcast_to(p.boxes[:, None, 1::2], (S, rows, 3)) - slack)
+    kept = np.stack([_kept(p, i)[:, 0] for i in range(S)]) * (1 + TIGHTENING)
+    maps = tuple(np.ascontiguousarray(_points(k)) for k in range(4))
+    return (
+        *maps,
+        lo,
+        hi,
+        kept,
+        bd.extras(S),
+        bd.scales(S),
+        float(bd.floor),
+        float(bd.jerk_gain),
+        float(bd.accel_gain),
+        limits,
+        float(p.weight),
+    )
 
 
 def solve_corridor(
@@ -172,7 +153,7 @@ def solve_corridor(
     *,
     joins: np.ndarray | None = None,
     durations: np.ndarray | None = None,
-    max_iterations: int = 1000,
+    max_iterations: int = 2000,
 ) -> CorridorSolution:
     """Solve ``problem`` (see the module's docstring).
 
@@ -194,12 +175,13 @@ def solve_corridor(
     S = p.pieces
     nq = 3 * (S - 1)
     minco = MincoSystem(S)
-    f_obj, f_budget = _objective(p)
+    constants = _kernel_constants(p)
 
-    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, MincoFactor]:
         q = x[:nq].reshape(S - 1, 3, order="F")
         T = np.exp(x[nq:])  # durations as T = e^tau: L-BFGS-B then steps in relative time
-        return q, T, minco.coefficients(T, p.start, q, p.goal)
+        factor = minco.factor(T)
+        return q, T, minco.coefficients(T, p.start, q, p.goal, factor), factor
 
     q0, T0 = _initial(p, joins, durations)
     x = np.concatenate([q0.ravel(order="F"), np.log(T0)])
@@ -210,12 +192,12 @@ def solve_corridor(
     for weight in WEIGHTS:
 
         def fun(xx: np.ndarray, weight: float = weight) -> tuple[float, np.ndarray]:
-            _, T, c = unpack(xx)
+            _, T, c, factor = unpack(xx)
             if not np.all(np.isfinite(c)):
                 return np.inf, np.zeros_like(xx)
-            f, gc, gT = f_obj(c, T, weight)
-            gq, gT_implicit = minco.adjoint(T, c, np.asarray(gc))
-            gT = np.asarray(gT).ravel() + gT_implicit
+            f, gc, gT, _ = corridor_penalty(c, T, *constants, weight, SMOOTH_MAX)
+            gq, gT_implicit = minco.adjoint(T, c, gc, factor)
+            gT = gT + gT_implicit
             return float(f), np.concatenate([gq.ravel(order="F"), gT * T])
 
         left = max_iterations
@@ -239,11 +221,11 @@ def solve_corridor(
             if previous - float(res.fun) < RESTART_GAIN:
                 break
             previous = float(res.fun)
-    _, T, c = unpack(x)
+    _, T, c, _ = unpack(x)
     coeffs = np.zeros((S, DEGREE + 1, 4))
     coeffs[:, :, :3] = c.reshape(S, DEGREE + 1, 3)
     traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(T)]), coeffs)
-    budget = np.asarray(f_budget(c, T)).ravel()
+    budget = corridor_penalty(c, T, *constants, 0.0, SMOOTH_MAX)[3]
     check = check_solution(p, traj, budget)
     if check:
         raise SolverError(

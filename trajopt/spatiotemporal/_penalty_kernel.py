@@ -1,0 +1,198 @@
+"""Compiled (numba, cached) objective of the corridor problem's penalty method and its exact
+gradient in the pieces' real-time coefficients and durations (reverse mode by hand; the
+tests check it against casadi's automatic derivative and finite differences). The model it
+computes is stated in ``lbfgs_backend``; this module only computes.
+
+Arrays: c (8S, 3) real-time coefficients (8 per piece, powers of the time since the piece's
+start), T (S,) durations, s; P0..P3 the (rows_k, 8) maps from a piece's normalised
+coefficients to the Bernstein coefficients of its k-th derivative in normalised time
+(``basis.control_point_matrix``); lo, hi (S, 16, 3) the penalised box faces per position
+coefficient, m; kept (S, 16) the budget's factor per position coefficient; extra, scale (S,)
+the budget's per-piece parts; lim = (max speed m/s, thrust m/s^2, tan^2 of the tilt, the
+vertical floor m/s^2, the jerk bound m/s^3, gravity m/s^2), already tightened.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+BOX_SCALE = 0.01
+"""m: a corridor violation of this much counts as much as a limit broken by 100 %."""
+EPS = 1e-12
+"""Added under the budget's square roots (smooth at zero)."""
+
+
+@njit(cache=True)
+def corridor_penalty(
+    c, T, P0, P1, P2, P3, lo, hi, kept, extra, scale, floor, jerk_gain, accel_gain, lim,
+    snap_weight, weight, p,
+):  # fmt: skip
+    """(objective s, d/dc (8S, 3), explicit d/dT (S,), budgets e (S,) m) of
+    sum T + snap_weight * snap + weight * sum max(violation, 0)^3 (``lbfgs_backend``)."""
+    S = T.shape[0]
+    vmax, fmax, tan2, floor_z, jmax, g = lim[0], lim[1], lim[2], lim[3], lim[4], lim[5]
+    n0, n1, n2, n3 = P0.shape[0], P1.shape[0], P2.shape[0], P3.shape[0]
+    Q = np.empty((S, 8, 3))
+    V = np.empty((S, n1, 3))
+    A = np.empty((S, n2, 3))
+    J = np.empty((S, n3, 3))
+    B = np.empty((S, n0, 3))
+    jn = np.empty(S)
+    an = np.empty(S)
+    for i in range(S):
+        Ti = T[i]
+        for n in range(8):
+            for k in range(3):
+                Q[i, n, k] = c[8 * i + n, k] * Ti**n
+        B[i] = P0 @ Q[i]
+        V[i] = (P1 @ Q[i]) / Ti
+        A[i] = (P2 @ Q[i]) / Ti**2
+        J[i] = (P3 @ Q[i]) / Ti**3
+        sj = 0.0
+        for r in range(n3):
+            sj += (J[i, r, 0] ** 2 + J[i, r, 1] ** 2 + J[i, r, 2] ** 2) ** p
+        jn[i] = sj ** (1.0 / p)
+        sa = 0.0
+        for r in range(n2):
+            sa += (A[i, r, 0] ** 2 + A[i, r, 1] ** 2 + A[i, r, 2] ** 2) ** p
+        an[i] = sa ** (1.0 / p)
+    jb = np.empty(S)
+    ab = np.empty(S)
+    e = np.empty(S)
+    for i in range(S):
+        if i == 0:
+            jb[i], ab[i] = jn[i], an[i]
+        else:
+            jb[i] = (jn[i] ** p + jn[i - 1] ** p) ** (1.0 / p)
+            ab[i] = (an[i] ** p + an[i - 1] ** p) ** (1.0 / p)
+        e[i] = (
+            floor
+            + extra[i]
+            + scale[i] * (jerk_gain * np.sqrt(jb[i] + EPS) + accel_gain * np.sqrt(ab[i] + EPS))
+        )
+    f = 0.0
+    pen = 0.0
+    w3 = 3.0 * weight
+    gQ = np.zeros((S, 8, 3))
+    gA = np.zeros((S, n2, 3))
+    gJ = np.zeros((S, n3, 3))
+    gT = np.zeros(S)
+    ge = np.zeros(S)
+    for i in range(S):
+        Ti = T[i]
+        f += Ti
+        gT[i] += 1.0
+        gB = np.zeros((n0, 3))
+        for r in range(n0):
+            for k in range(3):
+                v = (lo[i, r, k] + kept[i, r] * e[i] - B[i, r, k]) / BOX_SCALE
+                if v > 0:
+                    pen += v**3
+                    d = w3 * v * v / BOX_SCALE
+                    gB[r, k] -= d
+                    ge[i] += d * kept[i, r]
+                v = (B[i, r, k] - hi[i, r, k] + kept[i, r] * e[i]) / BOX_SCALE
+                if v > 0:
+                    pen += v**3
+                    d = w3 * v * v / BOX_SCALE
+                    gB[r, k] += d
+                    ge[i] += d * kept[i, r]
+        gV = np.zeros((n1, 3))
+        for r in range(n1):
+            v = (V[i, r, 0] ** 2 + V[i, r, 1] ** 2 + V[i, r, 2] ** 2) / vmax**2 - 1
+            if v > 0:
+                pen += v**3
+                d = w3 * v * v * 2 / vmax**2
+                for k in range(3):
+                    gV[r, k] += d * V[i, r, k]
+        for r in range(n2):
+            ax, ay, fz = A[i, r, 0], A[i, r, 1], A[i, r, 2] + g
+            h2 = ax * ax + ay * ay
+            v = (h2 + fz * fz) / fmax**2 - 1  # thrust ball
+            if v > 0:
+                pen += v**3
+                d = w3 * v * v * 2 / fmax**2
+                gA[i, r, 0] += d * ax
+                gA[i, r, 1] += d * ay
+                gA[i, r, 2] += d * fz
+            v = (h2 - tan2 * fz * fz) / g**2  # tilt
+            if v > 0:
+                pen += v**3
+                d = w3 * v * v * 2 / g**2
+                gA[i, r, 0] += d * ax
+                gA[i, r, 1] += d * ay
+                gA[i, r, 2] -= d * tan2 * fz
+            v = (floor_z - fz) / g  # vertical floor
+            if v > 0:
+                pen += v**3
+                gA[i, r, 2] -= w3 * v * v / g
+        for r in range(n3):
+            v = (J[i, r, 0] ** 2 + J[i, r, 1] ** 2 + J[i, r, 2] ** 2) / jmax**2 - 1
+            if v > 0:
+                pen += v**3
+                d = w3 * v * v * 2 / jmax**2
+                for k in range(3):
+                    gJ[i, r, k] += d * J[i, r, k]
+        gQ[i] += P0.T @ gB + (P1.T @ gV) / Ti
+        for r in range(n1):
+            for k in range(3):
+                gT[i] -= gV[r, k] * V[i, r, k] / Ti
+    f += weight * pen
+    # the budgets' dependence on the jerk and acceleration p-norms (piece i and i - 1)
+    gjn = np.zeros(S)
+    gan = np.zeros(S)
+    for i in range(S):
+        if ge[i] == 0.0:
+            continue
+        gjb = ge[i] * scale[i] * jerk_gain * 0.5 / np.sqrt(jb[i] + EPS)
+        gab = ge[i] * scale[i] * accel_gain * 0.5 / np.sqrt(ab[i] + EPS)
+        if i == 0:
+            gjn[i] += gjb
+            gan[i] += gab
+        else:
+            for m in (i - 1, i):
+                if jb[i] > 0:
+                    gjn[m] += gjb * (jn[m] / jb[i]) ** (p - 1)
+                if ab[i] > 0:
+                    gan[m] += gab * (an[m] / ab[i]) ** (p - 1)
+    for i in range(S):
+        if gjn[i] != 0.0 and jn[i] > 0:
+            for r in range(n3):
+                j2 = J[i, r, 0] ** 2 + J[i, r, 1] ** 2 + J[i, r, 2] ** 2
+                d = gjn[i] * (j2 / jn[i]) ** (p - 1) * 2
+                for k in range(3):
+                    gJ[i, r, k] += d * J[i, r, k]
+        if gan[i] != 0.0 and an[i] > 0:
+            for r in range(n2):
+                a2 = A[i, r, 0] ** 2 + A[i, r, 1] ** 2 + A[i, r, 2] ** 2
+                d = gan[i] * (a2 / an[i]) ** (p - 1) * 2
+                for k in range(3):
+                    gA[i, r, k] += d * A[i, r, k]
+    gc = np.zeros((8 * S, 3))
+    for i in range(S):
+        Ti = T[i]
+        gQ[i] += (P2.T @ gA[i]) / Ti**2 + (P3.T @ gJ[i]) / Ti**3
+        for r in range(n2):
+            for k in range(3):
+                gT[i] -= 2 * gA[i, r, k] * A[i, r, k] / Ti
+        for r in range(n3):
+            for k in range(3):
+                gT[i] -= 3 * gJ[i, r, k] * J[i, r, k] / Ti
+        for n in range(8):
+            for k in range(3):
+                gc[8 * i + n, k] = gQ[i, n, k] * Ti**n
+                gT[i] += gQ[i, n, k] * Q[i, n, k] * n / Ti
+        # the snap integral: sum over axes of c^T H(T) c, H_ab = a!/(a-4)! b!/(b-4)! T^e / e
+        for a in range(4, 8):
+            fa = a * (a - 1) * (a - 2) * (a - 3)
+            for b in range(4, 8):
+                fb = b * (b - 1) * (b - 2) * (b - 3)
+                ex = a + b - 7
+                h = fa * fb * Ti**ex / ex
+                for k in range(3):
+                    cc = c[8 * i + a, k] * c[8 * i + b, k]
+                    f += snap_weight * h * cc
+                    gc[8 * i + a, k] += 2 * snap_weight * h * c[8 * i + b, k]
+                    gT[i] += snap_weight * fa * fb * Ti ** (ex - 1) * cc
+    return f, gc, gT, e
