@@ -230,11 +230,7 @@ class ScenarioResult:
     def shortfall(self, world: World, margin: float) -> np.ndarray:
         """(N,) m by which each flown sample misses the margin from the obstacles or lies
         outside the room (the larger; <= 0 where it keeps both)."""
-        p = self.positions
-        outside = np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
-        if len(world.obstacles) == 0:
-            return outside
-        return np.maximum(margin - np.asarray(world.clearance(p)), outside)
+        return _shortfall_at(world, margin, self.positions)
 
     def worst_time(self, world: World, margin: float) -> float:
         """s: when the flight came closest to missing the margin or the room (nan if not
@@ -242,6 +238,15 @@ class ScenarioResult:
         if len(self.t) == 0:
             return float("nan")
         return float(self.t[int(np.argmax(self.shortfall(world, margin)))])
+
+
+def _shortfall_at(world: World, margin: float, p: np.ndarray) -> np.ndarray:
+    """(N,) m by which each of the points (N, 3) misses ``margin`` from the obstacles or lies
+    outside the room (the larger; <= 0 where it keeps both)."""
+    outside = np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
+    if len(world.obstacles) == 0:
+        return outside
+    return np.maximum(margin - np.asarray(world.clearance(p)), outside)
 
 
 @dataclass(frozen=True, eq=False)
@@ -274,7 +279,7 @@ class Certificate:
         world = self.world
         chosen = [r for r in self.results if setup is None or r.scenario.setup == setup]
         return self._per_piece(
-            trajectory, spacing, lambda r, d: r.shortfall(world, self.margin), chosen
+            trajectory, spacing, lambda r, d, ref: r.shortfall(world, self.margin), chosen
         )
 
     def piece_deviation(
@@ -284,22 +289,49 @@ class Certificate:
         reference point on that piece (the cross-track error; along-track lag does not
         count), over the scenarios of ``setup`` (a ``Scenario.setup`` name) or all."""
         chosen = [r for r in self.results if setup is None or r.scenario.setup == setup]
-        return self._per_piece(trajectory, spacing, lambda r, d: d, chosen)
+        return self._per_piece(trajectory, spacing, lambda r, d, ref: d, chosen)
+
+    def piece_need(self, trajectory: Any, spacing: float = 0.002) -> np.ndarray:
+        """(S,) m: for each piece, the error the flights made toward the room's walls where
+        they left the room: over the flown samples outside it, the distance outside plus
+        the distance from the room's nearest wall of the sample's nearest reference point,
+        attributed to that point's piece; -inf where no sample left the room. A budget of
+        that much on the piece keeps those flights inside the room at the same error: after
+        a fast arrival the reference decelerates into the goal with room to the wall behind
+        it, and the overshoot needs budget for that room and the distance outside both
+        (where a flight misses an obstacle's margin the reference keeps its budget from the
+        corridor's face there, and the shortfall alone is the extra the piece needs)."""
+        if self.world is None:
+            raise ControlError("the certificate has no world to measure shortfalls in")
+        world = self.world
+
+        def need(r: ScenarioResult, d: np.ndarray, ref: np.ndarray) -> np.ndarray:
+            p = r.positions
+            outside = np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
+            room = np.min(np.minimum(ref - world.lower, world.upper - ref), axis=1)
+            return np.where(outside > 0, outside + np.maximum(room, 0.0), -np.inf)
+
+        return self._per_piece(trajectory, spacing, need, self.results)
 
     @staticmethod
     def _per_piece(trajectory: Any, spacing: float, value: Any, results: list) -> np.ndarray:
+        """(S,) the per-piece maximum of ``value(result, distance, reference point)`` (each
+        (N,) / (N, 3) per flown sample) over the flown samples of ``results``, each sample
+        on the piece of its nearest reference point (the reference sampled every
+        ``spacing`` s); -inf where none."""
         from scipy.spatial import cKDTree
 
         breaks = np.asarray(trajectory.breaks)
         ts = np.linspace(0.0, breaks[-1], max(2, int(breaks[-1] / spacing) + 1))
-        tree = cKDTree(np.asarray(trajectory.evaluate(ts))[:, :3])
+        ref = np.asarray(trajectory.evaluate(ts))[:, :3]
+        tree = cKDTree(ref)
         out = np.full(len(breaks) - 1, -np.inf)
         for r in results:
             if len(r.positions) == 0:
                 continue
             d, k = tree.query(r.positions)
             piece = np.clip(np.searchsorted(breaks, ts[k], side="right") - 1, 0, len(out) - 1)
-            np.maximum.at(out, piece, value(r, d))
+            np.maximum.at(out, piece, value(r, d, ref[k]))
         return out
 
     def as_dict(self) -> dict[str, Any]:

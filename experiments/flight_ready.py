@@ -19,9 +19,10 @@ again from the last joins. After
 at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
 stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
 scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
-a scenario fails without falling short anywhere (it does not settle at the goal), or a
-two rounds in a row bring neither fewer failing scenarios nor a worst clearance 1 mm higher
-(e.g. a hover at the goal that sags closer than the margin).
+a scenario fails without falling short anywhere (it does not settle at the goal), or two
+rounds in a row bring neither fewer failing scenarios nor a worst miss 1 mm smaller (the
+most a flown sample missed the margin or the room by; e.g. a hover at the goal that sags
+closer than the margin).
 """
 
 from __future__ import annotations
@@ -63,13 +64,17 @@ class NotFlightReadyError(TrajoptError):
 @dataclass(frozen=True)
 class Round:
     """One optimise-and-certify round: duration (s), worst scenario clearance (m), whether
-    it was flight-ready, and the optimisation and certification wall times (s)."""
+    it was flight-ready, the optimisation and certification wall times (s), the failing
+    scenarios, and the most any flown sample missed the margin or the room by (m; -inf
+    when none did)."""
 
     duration: float
     worst_clearance: float
     flight_ready: bool
     optimisation_time: float
     certification_time: float
+    failing: int = 0
+    worst_shortfall: float = float("-inf")
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,7 +190,6 @@ def flight_ready_trajectory(
     history: list[Round] = []
     corridor_time = time.perf_counter() - t0
     durations = None
-    failing: list[int] = []
     for _ in range(rounds):
         t1 = time.perf_counter()
         problem = _problem(world, boxes, start, goal, lim, bud)
@@ -193,6 +197,7 @@ def flight_ready_trajectory(
         t2 = time.perf_counter()
         cert = certify(sol.trajectory, world, spec, margin, processes=processes)
         t3 = time.perf_counter()
+        shortfall, need, lost_control = _round_shortfall(world, cert, sol.trajectory, margin)
         history.append(
             Round(
                 sol.trajectory.duration,
@@ -200,23 +205,25 @@ def flight_ready_trajectory(
                 cert.flight_ready,
                 t2 - t1 + corridor_time,
                 t3 - t2,
+                sum(not r.keeps(margin) for r in cert.results),
+                float(np.max(shortfall, initial=-np.inf)),
             )
         )
         corridor_time = 0.0
         if cert.flight_ready:
             return FlightReady(p, boxes, sol, cert, bud, lim, history)
-        failing.append(sum(not r.keeps(margin) for r in cert.results))
+        # stalled: two rounds in a row with neither fewer failing scenarios nor a worst
+        # miss (of the margin or the room) 1 mm smaller
         if len(history) > 2 and not any(
-            failing[k] < failing[k - 1]
-            or history[k].worst_clearance >= history[k - 1].worst_clearance + 1e-3
+            history[k].failing < history[k - 1].failing
+            or history[k].worst_shortfall <= history[k - 1].worst_shortfall - 1e-3
             for k in (-1, -2)
         ):
             raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
-        shortfall, lost_control = _round_shortfall(world, cert, sol.trajectory, margin)
         if lost_control:
             lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
         if np.any(shortfall >= 0):
-            bud = _tightened(bud, shortfall, sol.budget)
+            bud = _tightened(bud, shortfall, sol.budget, need)
         traj = sol.trajectory
         joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
         durations = sol.durations
@@ -242,21 +249,25 @@ clearance is 1-Lipschitz, so the closest point lies within half a step of a samp
 
 def _round_shortfall(
     world: World, cert: Certificate, trajectory: object, margin: float
-) -> tuple[np.ndarray, bool]:
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """((S,) m each piece fell short by in the failing scenarios, -inf where none did;
-    whether a flight lost control). A flight that came closer than the margin or left the
-    room counts on the pieces whose samples came within SAMPLE_TOLERANCE of it.
-    NotFlightReadyError for a flight that failed otherwise (it did not settle at the
-    goal): neither a tighter budget nor gentler limits can help."""
+    (S,) m the error those flights made there toward the walls of the room they left
+    (``Certificate.piece_need``; -inf where none left it); whether a flight lost control). A flight that came closer
+    than the margin or left the room counts on the pieces whose samples came within
+    SAMPLE_TOLERANCE of it. NotFlightReadyError for a flight that failed otherwise (it did
+    not settle at the goal): neither a tighter budget nor gentler limits can help."""
     out = np.full(len(trajectory.breaks) - 1, -np.inf)
+    need = out.copy()
     lost_control = False
     for r in cert.results:
         if r.keeps(margin):
             continue
-        one = Certificate(margin, [r], world).piece_shortfall(trajectory)
+        one = Certificate(margin, [r], world)
+        short = one.piece_shortfall(trajectory)
         if r.min_clearance < margin or not r.inside_room:
-            near = one > -SAMPLE_TOLERANCE
-            out[near] = np.maximum(out[near], np.maximum(one[near], 0.0))
+            near = short > -SAMPLE_TOLERANCE
+            out[near] = np.maximum(out[near], np.maximum(short[near], 0.0))
+            need = np.maximum(need, one.piece_need(trajectory))
         elif r.status == "diverged":
             lost_control = True
         else:
@@ -266,7 +277,7 @@ def _round_shortfall(
                 "a tighter budget cannot help (a loop that cannot settle within "
                 "control.simulator.GOAL_TOLERANCE of the goal, e.g. a steady hover offset)"
             )
-    return out, lost_control
+    return out, need, lost_control
 
 
 def _stalled(world: World, cert: Certificate, duration: float, margin: float) -> str:
@@ -293,21 +304,28 @@ def _stalled(world: World, cert: Certificate, duration: float, margin: float) ->
 
 
 def _tightened(
-    budget: TrackingBudget, shortfall: np.ndarray, predicted: np.ndarray
+    budget: TrackingBudget,
+    shortfall: np.ndarray,
+    predicted: np.ndarray,
+    need: np.ndarray | None = None,
 ) -> TrackingBudget:
-    """The budget asking shortfall_i + TIGHTEN_STEP more of each piece that fell short
-    (shortfall_i >= 0; ``predicted`` (S,) the budgets the trajectory was solved with):
-    through its gain factor, and the piece before it (whose jerk and acceleration its
-    budget covers), where the budget has a gain part (at the same jerk and acceleration it
-    then predicts that much more, so the optimiser keeps further from the faces or slows
-    down), else through its ``extra``."""
+    """The budget asking more of each piece that fell short (shortfall_i >= 0;
+    ``predicted`` (S,) the budgets the trajectory was solved with): TIGHTEN_STEP beyond the
+    larger of shortfall_i and need_i - predicted_i (``need`` (S,): the error the flights
+    that left the room made there toward its walls, ``Certificate.piece_need``: a reference
+    decelerating into the goal with room to the wall it overshoots towards needs budget
+    for that room as well as the distance outside), through its gain factor, and the piece
+    before it (whose jerk and acceleration its budget covers), where the budget has a gain
+    part (at the same jerk and acceleration it then predicts that much more, so the
+    optimiser keeps further from the faces or slows down), else through its ``extra``."""
     S = len(predicted)
     base = budget.scales(S)
     extra = budget.extras(S).copy()
     scale = base.copy()
     gain_part = predicted - budget.floor - extra
     for i in np.nonzero(shortfall >= 0)[0]:
-        more = shortfall[i] + TIGHTEN_STEP
+        more = shortfall[i] if need is None else max(shortfall[i], need[i] - predicted[i])
+        more += TIGHTEN_STEP
         if gain_part[i] > 1e-3:
             factor = (gain_part[i] + more) / gain_part[i]
             # the piece before it too: a flight's error lags its cause (the budget's J_i and

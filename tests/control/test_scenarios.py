@@ -140,6 +140,14 @@ def test_shortfalls_are_found_where_the_flight_missed_and_on_its_piece():
     left = ScenarioResult(Scenario(), "completed", 4.0, 0.5, False, True, t, out)
     assert left.shortfall(world, 0.25)[-1] == pytest.approx(0.1)
     assert Certificate(0.25, [left], world).piece_shortfall(ref)[1] == pytest.approx(0.1)
+    # ... and what it needs is that plus the room its nearest reference point (the goal,
+    # 0.5 m from the far wall) had: 0.6 m on the second piece, none elsewhere nor for the
+    # flights that stayed inside
+    need = Certificate(0.25, [left], world).piece_need(ref)
+    assert need[1] == pytest.approx(0.6, abs=1e-9) and need[0] == -np.inf
+    assert np.all(cert.piece_need(ref) == -np.inf)
     assert Certificate(0.25, [left]).as_dict()["worst"]["worst_time"] is None
     with pytest.raises(ControlError, match="no world"):
         Certificate(0.25, [left]).piece_shortfall(ref)
+    with pytest.raises(ControlError, match="no world"):
+        Certificate(0.25, [left]).piece_need(ref)

@@ -94,6 +94,18 @@ def test_tightening_asks_each_short_piece_for_its_shortfall():
     np.testing.assert_allclose(out.extra, [0.0, 0.0, 0.03 + TIGHTEN_STEP])
 
 
+def test_tightening_asks_a_piece_that_left_the_room_for_its_room_too():
+    # piece 1's flights left the room 0.02 m beyond a wall its reference kept 0.4 m from
+    # (need 0.42 m against the 0.05 m predicted): it is asked for need - predicted +
+    # TIGHTEN_STEP, not the shortfall alone; piece 0's shortfall has no need beyond it
+    bud = TrackingBudget(0.01, 1e-4, 1e-3)
+    predicted = np.array([0.05, 0.05])
+    out = _tightened(bud, np.array([0.03, 0.02]), predicted, np.array([0.06, 0.42]))
+    f1 = (0.04 + 0.42 - 0.05 + TIGHTEN_STEP) / 0.04
+    f0 = (0.04 + 0.03 + TIGHTEN_STEP) / 0.04
+    np.testing.assert_allclose(out.scale, [max(f0, f1), f1])
+
+
 def test_a_tightened_budget_that_no_longer_fits_its_box_is_named():
     w = load_world("lab_maze_1")
     boxes = np.array([[0, 1, 0, 1, 0, 1], [0.5, 2, 0, 0.3, 0, 1.0]])
@@ -164,6 +176,25 @@ def test_shared_maps_are_flight_ready_or_say_why(shared_map, name):
         x = fly_in_rotorpy(res.trajectory, w, sim_rate=rate, safety_margin=0.0)["state"]["x"]
         assert w.segment_clearance(x[:-1], x[1:]).min() >= 0.25, rate
         assert np.all(w.contains(x)) and np.linalg.norm(x[-1] - w.goal) < 0.1, rate
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(6, 50))
+def test_fifty_generated_lab_mazes_are_flight_ready(seed):
+    # the issue's 50: seeds 0-5 below through the pipeline (with the point-mass limit), the
+    # rest here through the loop itself: certified across the report controller's 12
+    # scenarios, every flight keeping 0.25 m and the room, within 31 pieces, the trajectory
+    # keeping the margin by the margin rule
+    from quadlab.maps.generate import lab_maze
+
+    w = lab_maze(seed)
+    # one process each: xdist already runs the seeds on both cores
+    r = flight_ready_trajectory(w, 0.25, spec=ScenarioSpec(setups=("report",)), processes=1)
+    assert r.certificate.flight_ready and len(r.certificate.results) == 12
+    assert min(x.min_clearance for x in r.certificate.results) >= 0.25
+    assert all(x.inside_room for x in r.certificate.results)
+    assert r.solution.trajectory.num_segments <= 31
+    assert verify_trajectory(w, r.solution.trajectory, 0.25).ok
 
 
 @pytest.mark.slow

@@ -14,9 +14,9 @@ re-checked exactly),
 ``point_mass.PointMassProblem`` and ``ipopt_backend.solve_point_mass`` give the physical
 limit through the same corridor (a point mass under the thrust ball, IPOPT).
 
-Status (issue 14): correct by construction and checked, 0.4-8 s on the lab's maps (more
-for many pieces); used by ``experiments.flight_ready`` and so by ``quadlab trajectory
---optimize-time``.
+Status (issue 14): correct by construction and checked, 0.1-0.5 s on the lab's legs and
+1-3 s on maps of 14-22 pieces (``bench_flight_ready``); used by ``experiments.flight_ready``
+and so by ``quadlab trajectory --optimize-time``.
 """
 
 from quadlab.trajopt.spatiotemporal.budget import TrackingBudget

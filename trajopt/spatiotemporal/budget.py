@@ -13,9 +13,9 @@ from every face of its corridor box (obstacles and room walls alike), where J_i 
 |jerk| and |acceleration| on piece i and the one before it (the error lags its cause). The
 optimiser trades them: where the box leaves room it may be aggressive, where it does not it
 spends time. Where a certificate finds the model short on a piece, the certify-and-tighten
-loop (``experiments.flight_ready``) raises that piece's ``extra`` where its box has room
-and its ``scale`` (the gains' weight there, so the optimiser must slow it) where it does
-not. Calibrated gains per controller: ``control.budgets``.
+loop (``experiments.flight_ready``) raises that piece's ``scale`` (the gains' weight there,
+so the optimiser keeps further from the faces or slows it), or its ``extra`` where the
+budget has no gain part. Calibrated gains per controller: ``control.budgets``.
 """
 
 from __future__ import annotations
