@@ -310,21 +310,27 @@ def _tightened(
     need: np.ndarray | None = None,
 ) -> TrackingBudget:
     """The budget asking more of each piece that fell short (shortfall_i >= 0;
-    ``predicted`` (S,) the budgets the trajectory was solved with): TIGHTEN_STEP beyond the
-    larger of shortfall_i and need_i - predicted_i (``need`` (S,): the error the flights
-    that left the room made there toward its walls, ``Certificate.piece_need``: a reference
-    decelerating into the goal with room to the wall it overshoots towards needs budget
-    for that room as well as the distance outside), through its gain factor, and the piece
-    before it (whose jerk and acceleration its budget covers), where the budget has a gain
-    part (at the same jerk and acceleration it then predicts that much more, so the
-    optimiser keeps further from the faces or slows down), else through its ``extra``."""
+    ``predicted`` (S,) the budgets the trajectory was solved with): TIGHTEN_STEP beyond
+    shortfall_i, through its gain factor, and the piece before it (whose jerk and
+    acceleration its budget covers), where the budget has a gain part (at the same jerk and
+    acceleration it then predicts that much more, so the optimiser keeps further from the
+    faces or slows down), else through its ``extra``. On the last piece, the arrival,
+    TIGHTEN_STEP beyond need_i - predicted_i where that is more (``need`` (S,): the error
+    of the flights that left the room, ``Certificate.piece_need``): the reference comes to
+    rest at the goal with room to the wall behind it, so a flight that overshoots through
+    that wall erred by the room and the distance outside both, where elsewhere the
+    reference keeps its budget from the corridor's face the flight erred towards (spending
+    the room there too made lab_maze_3 across report and rotorpy 7.7 s instead of 6.7 s;
+    the arrival alone made 6 generated mazes flight-ready that stalled before)."""
     S = len(predicted)
     base = budget.scales(S)
     extra = budget.extras(S).copy()
     scale = base.copy()
     gain_part = predicted - budget.floor - extra
     for i in np.nonzero(shortfall >= 0)[0]:
-        more = shortfall[i] if need is None else max(shortfall[i], need[i] - predicted[i])
+        more = shortfall[i]
+        if need is not None and i == S - 1:  # the arrival: see the docstring
+            more = max(more, need[i] - predicted[i])
         more += TIGHTEN_STEP
         if gain_part[i] > 1e-3:
             factor = (gain_part[i] + more) / gain_part[i]

@@ -94,16 +94,18 @@ def test_tightening_asks_each_short_piece_for_its_shortfall():
     np.testing.assert_allclose(out.extra, [0.0, 0.0, 0.03 + TIGHTEN_STEP])
 
 
-def test_tightening_asks_a_piece_that_left_the_room_for_its_room_too():
-    # piece 1's flights left the room 0.02 m beyond a wall its reference kept 0.4 m from
-    # (need 0.42 m against the 0.05 m predicted): it is asked for need - predicted +
-    # TIGHTEN_STEP, not the shortfall alone; piece 0's shortfall has no need beyond it
+def test_tightening_asks_the_arrival_that_left_the_room_for_its_room_too():
+    # the last piece's flights left the room 0.02 m beyond a wall its reference kept 0.4 m
+    # from (need 0.42 m against the 0.05 m predicted): it is asked for need - predicted +
+    # TIGHTEN_STEP (and so is piece 1, which leads into it); piece 1's own need is not
+    # counted (it is not the arrival): its shortfall alone
     bud = TrackingBudget(0.01, 1e-4, 1e-3)
-    predicted = np.array([0.05, 0.05])
-    out = _tightened(bud, np.array([0.03, 0.02]), predicted, np.array([0.06, 0.42]))
-    f1 = (0.04 + 0.42 - 0.05 + TIGHTEN_STEP) / 0.04
-    f0 = (0.04 + 0.03 + TIGHTEN_STEP) / 0.04
-    np.testing.assert_allclose(out.scale, [max(f0, f1), f1])
+    predicted = np.full(3, 0.05)
+    need = np.array([-np.inf, 0.5, 0.42])
+    out = _tightened(bud, np.array([-0.1, 0.03, 0.02]), predicted, need)
+    f1 = (0.04 + 0.03 + TIGHTEN_STEP) / 0.04
+    f2 = (0.04 + 0.42 - 0.05 + TIGHTEN_STEP) / 0.04
+    np.testing.assert_allclose(out.scale, [f1, f2, f2])
 
 
 def test_a_tightened_budget_that_no_longer_fits_its_box_is_named():
