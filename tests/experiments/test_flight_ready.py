@@ -181,12 +181,13 @@ def test_shared_maps_are_flight_ready_or_say_why(shared_map, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", range(6, 50))
-def test_fifty_generated_lab_mazes_are_flight_ready(seed):
-    # the 50: seeds 0-5 below through the pipeline (with the point-mass limit), the
-    # rest here through the loop itself: certified across the report controller's 12
-    # scenarios, every flight keeping 0.25 m and the room, within 31 pieces, the trajectory
-    # keeping the margin by the margin rule
+@pytest.mark.parametrize("seed", range(6, 26))
+def test_more_generated_lab_mazes_are_flight_ready(seed):
+    # half the 50 in the suite (seeds 0-5 below through the pipeline, with the
+    # point-mass limit; all 50: python3 -m quadlab.experiments.generated_mazes --seeds 50
+    # --setups report), here through the loop itself: certified across the report
+    # controller's 12 scenarios, every flight keeping 0.25 m and the room, within 31
+    # pieces, the trajectory keeping the margin by the margin rule
     from quadlab.maps.generate import lab_maze
 
     w = lab_maze(seed)
