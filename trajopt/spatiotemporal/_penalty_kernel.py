@@ -24,6 +24,40 @@ EPS = 1e-12
 
 
 @njit(cache=True)
+def _pnorm(X, p):
+    """(sum_r |X_r|^(2p))^(1/p) over the rows of X (rows, 3): a smooth upper bound of the
+    largest |X_r|^2."""
+    total = 0.0
+    for r in range(X.shape[0]):
+        total += (X[r, 0] ** 2 + X[r, 1] ** 2 + X[r, 2] ** 2) ** p
+    return total ** (1.0 / p)
+
+
+@njit(cache=True)
+def _pnorm_back(X, norm, g, p, grad):
+    """Add g x d(_pnorm(X, p))/dX to grad (rows, 3), where norm = _pnorm(X, p) > 0."""
+    for r in range(X.shape[0]):
+        x2 = X[r, 0] ** 2 + X[r, 1] ** 2 + X[r, 2] ** 2
+        d = g * (x2 / norm) ** (p - 1) * 2
+        for k in range(3):
+            grad[r, k] += d * X[r, k]
+
+
+@njit(cache=True)
+def _ball(X, bound, w3, grad, pen):
+    """pen plus sum_r max(|X_r|^2 / bound^2 - 1, 0)^3 over the rows of X (rows, 3), its
+    gradient times w3 / 3 added to grad."""
+    for r in range(X.shape[0]):
+        v = (X[r, 0] ** 2 + X[r, 1] ** 2 + X[r, 2] ** 2) / bound**2 - 1
+        if v > 0:
+            pen += v**3
+            d = w3 * v * v * 2 / bound**2
+            for k in range(3):
+                grad[r, k] += d * X[r, k]
+    return pen
+
+
+@njit(cache=True)
 def corridor_penalty(
     c, T, P0, P1, P2, P3, lo, hi, kept, extra, scale, floor, jerk_gain, accel_gain, lim,
     snap_weight, weight, p,
@@ -49,14 +83,8 @@ def corridor_penalty(
         V[i] = (P1 @ Q[i]) / Ti
         A[i] = (P2 @ Q[i]) / Ti**2
         J[i] = (P3 @ Q[i]) / Ti**3
-        sj = 0.0
-        for r in range(n3):
-            sj += (J[i, r, 0] ** 2 + J[i, r, 1] ** 2 + J[i, r, 2] ** 2) ** p
-        jn[i] = sj ** (1.0 / p)
-        sa = 0.0
-        for r in range(n2):
-            sa += (A[i, r, 0] ** 2 + A[i, r, 1] ** 2 + A[i, r, 2] ** 2) ** p
-        an[i] = sa ** (1.0 / p)
+        jn[i] = _pnorm(J[i], p)
+        an[i] = _pnorm(A[i], p)
     jb = np.empty(S)
     ab = np.empty(S)
     e = np.empty(S)
@@ -99,13 +127,7 @@ def corridor_penalty(
                     gB[r, k] += d
                     ge[i] += d * kept[i, r]
         gV = np.zeros((n1, 3))
-        for r in range(n1):
-            v = (V[i, r, 0] ** 2 + V[i, r, 1] ** 2 + V[i, r, 2] ** 2) / vmax**2 - 1
-            if v > 0:
-                pen += v**3
-                d = w3 * v * v * 2 / vmax**2
-                for k in range(3):
-                    gV[r, k] += d * V[i, r, k]
+        pen = _ball(V[i], vmax, w3, gV, pen)  # speed
         for r in range(n2):
             ax, ay, fz = A[i, r, 0], A[i, r, 1], A[i, r, 2] + g
             h2 = ax * ax + ay * ay
@@ -127,13 +149,7 @@ def corridor_penalty(
             if v > 0:
                 pen += v**3
                 gA[i, r, 2] -= w3 * v * v / g
-        for r in range(n3):
-            v = (J[i, r, 0] ** 2 + J[i, r, 1] ** 2 + J[i, r, 2] ** 2) / jmax**2 - 1
-            if v > 0:
-                pen += v**3
-                d = w3 * v * v * 2 / jmax**2
-                for k in range(3):
-                    gJ[i, r, k] += d * J[i, r, k]
+        pen = _ball(J[i], jmax, w3, gJ[i], pen)  # jerk for the body rate
         gQ[i] += P0.T @ gB + (P1.T @ gV) / Ti
         for r in range(n1):
             for k in range(3):
@@ -158,17 +174,9 @@ def corridor_penalty(
                     gan[m] += gab * (an[m] / ab[i]) ** (p - 1)
     for i in range(S):
         if gjn[i] != 0.0 and jn[i] > 0:
-            for r in range(n3):
-                j2 = J[i, r, 0] ** 2 + J[i, r, 1] ** 2 + J[i, r, 2] ** 2
-                d = gjn[i] * (j2 / jn[i]) ** (p - 1) * 2
-                for k in range(3):
-                    gJ[i, r, k] += d * J[i, r, k]
+            _pnorm_back(J[i], jn[i], gjn[i], p, gJ[i])
         if gan[i] != 0.0 and an[i] > 0:
-            for r in range(n2):
-                a2 = A[i, r, 0] ** 2 + A[i, r, 1] ** 2 + A[i, r, 2] ** 2
-                d = gan[i] * (a2 / an[i]) ** (p - 1) * 2
-                for k in range(3):
-                    gA[i, r, k] += d * A[i, r, k]
+            _pnorm_back(A[i], an[i], gan[i], p, gA[i])
     gc = np.zeros((8 * S, 3))
     for i in range(S):
         Ti = T[i]
