@@ -256,18 +256,13 @@ def _round_shortfall(
     than the margin or left the room counts on the pieces whose samples came within
     SAMPLE_TOLERANCE of it. NotFlightReadyError for a flight that failed otherwise (it did
     not settle at the goal): neither a tighter budget nor gentler limits can help."""
-    out = np.full(len(trajectory.breaks) - 1, -np.inf)
-    need = out.copy()
+    missed = []
     lost_control = False
     for r in cert.results:
         if r.keeps(margin):
             continue
-        one = Certificate(margin, [r], world)
-        short = one.piece_shortfall(trajectory)
         if r.min_clearance < margin or not r.inside_room:
-            near = short > -SAMPLE_TOLERANCE
-            out[near] = np.maximum(out[near], np.maximum(short[near], 0.0))
-            need = np.maximum(need, one.piece_need(trajectory))
+            missed.append(r)
         elif r.status == "diverged":
             lost_control = True
         else:
@@ -277,7 +272,13 @@ def _round_shortfall(
                 "a tighter budget cannot help (a loop that cannot settle within "
                 "control.simulator.GOAL_TOLERANCE of the goal, e.g. a steady hover offset)"
             )
-    return out, need, lost_control
+    # over the flights that missed together: the per-piece maximum of their shortfalls is
+    # the maximum of each one's, so the pieces within SAMPLE_TOLERANCE are the same
+    them = Certificate(margin, missed, world)
+    short = them.piece_shortfall(trajectory)
+    near = short > -SAMPLE_TOLERANCE
+    out = np.where(near, np.maximum(short, 0.0), -np.inf)
+    return out, them.piece_need(trajectory), lost_control
 
 
 def _stalled(world: World, cert: Certificate, duration: float, margin: float) -> str:
