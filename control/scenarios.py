@@ -267,6 +267,16 @@ class Certificate:
         """A failing scenario if any (the closest), else the one with the least clearance."""
         return min(self.results, key=lambda r: (r.keeps(self.margin), r.min_clearance))
 
+    def worst_slack(self) -> float:
+        """m: the least any flown sample of any scenario keeps beyond the margin from the
+        obstacles and inside the room (negative: the most one missed either by)."""
+        if self.world is None:
+            raise ControlError("the certificate has no world to measure shortfalls in")
+        flown = [r.positions for r in self.results if len(r.positions)]
+        if not flown:
+            return float("-inf")
+        return -float(np.max(_shortfall_at(self.world, self.margin, np.concatenate(flown))))
+
     def piece_shortfall(
         self, trajectory: Any, setup: str | None = None, spacing: float = 0.002
     ) -> np.ndarray:

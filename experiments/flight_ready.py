@@ -15,7 +15,11 @@ of its nearest reference point; a piece whose samples miss the margin or the roo
 is asked for s + TIGHTEN_STEP more budget (through its gain factor, so the optimiser keeps
 further from the faces or slows it, or its extra where the budget has no gain part); a
 flight that lost control lowers the tilt limit by TILT_BACKOFF; and the problem is solved
-again from the last joins. After
+again from the last joins. A step asks a short piece for its whole shortfall although
+the slower flight then errs less, so the first round that passes after a tightened one can
+keep centimetres to spare; up to ``refinements`` more rounds then loosen the budget back
+towards the last one that failed (regula falsi on the worst flight's slack, ``_refined``)
+and the fastest certified round is returned. After
 at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
 stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
 scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
@@ -28,6 +32,7 @@ closer than the margin).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -35,7 +40,7 @@ from quadlab.control.budgets import budget_for
 from quadlab.control.scenarios import Certificate, ScenarioSpec, certify
 from quadlab.maps import World
 from quadlab.planners import NoPathError, PlanResult, plan
-from quadlab.trajopt import TrajoptError
+from quadlab.trajopt import SolverError, TrajoptError
 from quadlab.trajopt.corridor import grow_corridor, with_end_boxes
 from quadlab.trajopt.limits import DynamicLimits
 from quadlab.trajopt.spatiotemporal import (
@@ -63,10 +68,10 @@ class NotFlightReadyError(TrajoptError):
 
 @dataclass(frozen=True)
 class Round:
-    """One optimise-and-certify round: duration (s), worst scenario clearance (m), whether
-    it was flight-ready, the optimisation and certification wall times (s), the failing
-    scenarios, and the most any flown sample missed the margin or the room by (m; -inf
-    when none did)."""
+    """One optimise-and-certify round (tightening or refining): duration (s), worst
+    scenario clearance (m), whether it was flight-ready, the optimisation and certification
+    wall times (s), the failing scenarios, and the most any flown sample of a failing one
+    missed the margin or the room by (m; -inf when none did)."""
 
     duration: float
     worst_clearance: float
@@ -156,6 +161,7 @@ def flight_ready_trajectory(
     budget: TrackingBudget | None = None,
     method: str = "astar",
     rounds: int = 6,
+    refinements: int = 2,
     processes: int = 2,
     **plan_options: object,
 ) -> FlightReady:
@@ -172,6 +178,8 @@ def flight_ready_trajectory(
             setup's flights fall short).
         method: planner of the guide path; plan_options: passed to it.
         rounds: most optimise-and-certify rounds.
+        refinements: most rounds spent loosening a tightened budget that keeps more than
+            REFINE_SLACK to spare (``_refined``), after the rounds.
         processes: certification worker processes.
 
     Raises:
@@ -190,14 +198,18 @@ def flight_ready_trajectory(
     history: list[Round] = []
     corridor_time = time.perf_counter() - t0
     durations = None
-    for _ in range(rounds):
+    failed: tuple[TrackingBudget, float] | None = None  # last failing budget, its slack
+
+    def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
+        nonlocal corridor_time
         t1 = time.perf_counter()
-        problem = _problem(world, boxes, start, goal, lim, bud)
-        sol = solve_corridor(problem, joins=joins, durations=durations)
+        sol = solve_corridor(
+            _problem(world, boxes, start, goal, lim, b), joins=joins, durations=durations
+        )
         t2 = time.perf_counter()
         cert = certify(sol.trajectory, world, spec, margin, processes=processes)
         t3 = time.perf_counter()
-        shortfall, need, lost_control = _round_shortfall(world, cert, sol.trajectory, margin)
+        measured = _round_shortfall(world, cert, sol.trajectory, margin)
         history.append(
             Round(
                 sol.trajectory.duration,
@@ -206,12 +218,19 @@ def flight_ready_trajectory(
                 t2 - t1 + corridor_time,
                 t3 - t2,
                 sum(not r.keeps(margin) for r in cert.results),
-                float(np.max(shortfall, initial=-np.inf)),
+                float(np.max(measured[0], initial=-np.inf)),
             )
         )
         corridor_time = 0.0
+        return sol, cert, measured
+
+    for _ in range(rounds):
+        sol, cert, (shortfall, need, lost_control) = one_round(bud)
         if cert.flight_ready:
-            return FlightReady(p, boxes, sol, cert, bud, lim, history)
+            best = FlightReady(p, boxes, sol, cert, bud, lim, history)
+            if failed is None:
+                return best
+            return _refined(best, failed, refinements, margin, one_round)
         # stalled: two rounds in a row with neither fewer failing scenarios nor a worst
         # miss (of the margin or the room) 1 mm smaller
         if len(history) > 2 and not any(
@@ -223,6 +242,7 @@ def flight_ready_trajectory(
         if lost_control:
             lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
         if np.any(shortfall >= 0):
+            failed = (bud, -history[-1].worst_shortfall)
             bud = _tightened(bud, shortfall, sol.budget, need)
         traj = sol.trajectory
         joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
@@ -234,6 +254,57 @@ def flight_ready_trajectory(
         + ("" if w.inside_room else ", left the room")
         + f", margin {margin:g} m)"
     )
+
+
+REFINE_SLACK = 0.03
+"""m: a flight-ready round after a tightened one whose worst flight keeps more than this
+beyond the margin and the room is refined (``_refined``)."""
+REFINE_TARGET = 0.01
+"""m beyond the margin and the room the refinement's interpolation aims the worst flight
+at."""
+
+
+def _refined(
+    best: FlightReady,
+    failed: tuple[TrackingBudget, float],
+    refinements: int,
+    margin: float,
+    one_round: Callable[[TrackingBudget], tuple[CorridorSolution, Certificate, tuple]],
+) -> FlightReady:
+    """The fastest flight-ready trajectory of at most ``refinements`` more rounds between
+    the last budget that failed and the one that passed (``best``), by regula falsi on the
+    worst flight's slack (the least a flown sample keeps beyond the margin and the room, m;
+    negative: missed): budgets B(l) = B_fail + l (B_pass - B_fail) in every piece's gain
+    factor and extra, the slack taken as linear in l and aimed at REFINE_TARGET, l kept in
+    [0.2, 0.8] of the bracket so that it shrinks. A tightening step asks each short piece
+    for its whole shortfall although the slower flight errs less, so the round that passes
+    can keep several centimetres to spare (test_maze across report and RotorPy's
+    SE3Control: 8 cm at 6.3 s). Every trajectory returned is certified; a round that fails
+    or cannot be solved only narrows the bracket or ends the refinement."""
+    lo, f_lo = failed
+    hi, f_hi = best.budget, best.certificate.worst_slack()
+    S = len(best.boxes)
+    for _ in range(refinements):
+        if f_hi <= REFINE_SLACK:
+            break
+        lam = float(np.clip((REFINE_TARGET - f_lo) / (f_hi - f_lo), 0.2, 0.8))
+        mid = replace(
+            hi,
+            scale=tuple(lo.scales(S) + lam * (hi.scales(S) - lo.scales(S))),
+            extra=tuple(lo.extras(S) + lam * (hi.extras(S) - lo.extras(S))),
+        )
+        try:
+            sol, cert, _ = one_round(mid)
+        except (TrajoptError, SolverError):
+            break
+        f = cert.worst_slack()
+        if cert.flight_ready:
+            if sol.trajectory.duration < best.solution.trajectory.duration:
+                best = replace(best, solution=sol, certificate=cert, budget=mid)
+            hi, f_hi = mid, f
+        else:
+            lo, f_lo = mid, f
+    return best
 
 
 TILT_BACKOFF = 0.85

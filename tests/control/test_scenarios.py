@@ -151,3 +151,11 @@ def test_shortfalls_are_found_where_the_flight_missed_and_on_its_piece():
         Certificate(0.25, [left]).piece_shortfall(ref)
     with pytest.raises(ControlError, match="no world"):
         Certificate(0.25, [left]).piece_need(ref)
+    # the worst slack, the least any sample keeps beyond the margin and inside the room: the
+    # good flight keeps 0.5 m from the block (0.25 beyond the margin) and 0.5 m from the end
+    # walls; the drifting one misses by 0.05 m, the one through the wall by 0.1 m
+    assert Certificate(0.25, [good], world).worst_slack() == pytest.approx(0.25, abs=1e-9)
+    assert cert.worst_slack() == pytest.approx(-0.05, abs=1e-3)
+    assert Certificate(0.25, [good, left], world).worst_slack() == pytest.approx(-0.1)
+    with pytest.raises(ControlError, match="no world"):
+        Certificate(0.25, [left]).worst_slack()

@@ -138,6 +138,26 @@ def test_lab_maze_1_is_flight_ready_across_the_report_controllers_scenarios():
     assert r.summary()["flight_ready"] is True
 
 
+def test_a_passing_round_with_centimetres_to_spare_is_refined_towards_the_failing_one():
+    # lab_maze_3 across report and RotorPy's SE3Control: the tightening round overshoots
+    # (the round that passes keeps 7 cm beyond the margin and the room, more than
+    # REFINE_SLACK); the refinement's rounds lie between the last failing budget and the
+    # passing one, and what comes back is the fastest certified round, faster than the
+    # first that passed (measured: 6.65 s -> 6.04 s)
+    w = load_world("lab_maze_3")
+    r = flight_ready_trajectory(w, 0.25, spec=ScenarioSpec(setups=("report", "rotorpy")))
+    ready = [k for k, x in enumerate(r.rounds) if x.flight_ready]
+    first = ready[0]
+    assert first > 0 and not r.rounds[first - 1].flight_ready
+    assert first + 1 < len(r.rounds) <= first + 1 + 2  # refinements=2
+    assert r.certificate.flight_ready and all(x.keeps(0.25) for x in r.certificate.results)
+    duration = r.solution.trajectory.duration
+    assert duration == min(r.rounds[k].duration for k in ready)
+    assert duration < r.rounds[first].duration - 0.1
+    assert r.certificate.worst_slack() >= 0.0
+    assert verify_trajectory(w, r.solution.trajectory, 0.25).ok
+
+
 def test_a_loop_that_cannot_settle_is_a_named_error():
     # the firmware's Lee controller has no position integral: 8 % more or less mass than it believes
     # leaves it hovering about 0.11 m off, beyond the goal tolerance (0.1 m), on any
