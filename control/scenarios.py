@@ -88,12 +88,40 @@ class Scenario:
         }
 
 
+LAB_LOOPS = ("onboard:mellinger", "offboard:report")
+"""The lab's firmware loops the default set flies (when the firmware bindings are
+installed): uploaded and tracked by Mellinger, or the report's controller offboard at
+100 Hz with 15 ms latency. The firmware's Lee controller is left out: it has no position
+integral (``ctrlLee.Kpos_I`` is 0), so with the set's +-5 % mass and thrust errors combined
+it hovers up to 0.11 m off the goal, beyond the goal tolerance, on any trajectory
+(tests/experiments/test_flight_ready.py); name ``onboard:lee`` to certify against it."""
+
+
+def lab_loops() -> tuple[str, ...]:
+    """LAB_LOOPS where the firmware bindings are installed, else none."""
+    from quadlab.control.firmware import firmware_available
+
+    return LAB_LOOPS if firmware_available() else ()
+
+
+def default_setups() -> tuple[str, ...]:
+    """The default scenario set's setups: the loops the lab flies. Quadlab's (the report's)
+    controller in the direct loop and, where the firmware bindings are installed, the
+    LAB_LOOPS. RotorPy's SE3Control (``rotorpy``) is named when wanted: it has no
+    angular-rate feed-forward, so its attitude trails a turning thrust by kw/kR = 0.18 s
+    times the body rate, about 0.028 s^3 times the jerk in position error at its gains; a
+    trajectory it tracks within the margin is 1.5-1.7x as long as one the lab's loops do
+    (test_maze 6.1 s against 3.9-4.3 s), and no drone of the lab's flies it."""
+    return ("report", *lab_loops())
+
+
 @dataclass(frozen=True)
 class ScenarioSpec:
     """Ranges of the scenario set.
 
     Attributes:
-        setups: ``loop:controller`` names (``report``, ``rotorpy``, ``onboard:mellinger``...).
+        setups: ``loop:controller`` names (``report``, ``rotorpy``, ``onboard:mellinger``...;
+            default ``default_setups()``, the lab's loops).
         rates: direct-loop rates, Hz (the lowest and highest are the extremes).
         max_latency: offboard link latency range [0, max], s.
         mass_error, thrust_error: fractional ranges +-, of the believed vehicle's.
@@ -102,7 +130,7 @@ class ScenarioSpec:
         samples: drawn scenarios per setup; seed: their seed.
     """
 
-    setups: tuple[str, ...] = ("report", "rotorpy")
+    setups: tuple[str, ...] = field(default_factory=default_setups)
     rates: tuple[float, ...] = (100.0, 500.0)
     max_latency: float = 0.02
     mass_error: float = 0.05

@@ -63,14 +63,14 @@ def fit_envelope(features: np.ndarray, observed: np.ndarray) -> np.ndarray:
 
 def collect(jobs: int = 2) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
     """setup -> [(features (S, 3), observed (S,))] over the calibration maps and speeds."""
-    from quadlab.control.scenarios import ScenarioSpec, certify
-    from quadlab.experiments.cmd_certify import default_spec
+    from quadlab.control.scenarios import ScenarioSpec, certify, lab_loops
     from quadlab.experiments.flight_ready import corridor_for
     from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, loop_limits
     from quadlab.maps import load_world
     from quadlab.trajopt.spatiotemporal import CorridorProblem, solve_corridor
 
-    spec: ScenarioSpec = default_spec()
+    # every setup with a calibrated budget: the lab's loops and RotorPy's SE3Control
+    spec = ScenarioSpec(setups=("report", "rotorpy", *lab_loops()))
     base = loop_limits(spec.setups, AGGRESSIVE_LIMITS)
     data: dict[str, list] = {s: [] for s in spec.setups}
     for name in CALIBRATION_MAPS:

@@ -29,20 +29,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="FILE",
         help="JSON object of scenario ranges (control.scenarios.ScenarioSpec fields); default: "
-        "report and rotorpy direct, and the lab's firmware loops when installed",
+        "the lab's loops (report direct, and the firmware's onboard:mellinger and "
+        "offboard:report when installed)",
     )
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_certify)
-
-
-def default_spec():
-    """The default scenario set: both direct-loop controllers, and the lab's firmware loops
-    when the bindings are installed."""
-    from quadlab.control.scenarios import ScenarioSpec
-    from quadlab.experiments.cmd_plan import lab_loops
-
-    return ScenarioSpec(setups=("report", "rotorpy", *lab_loops()))
 
 
 def _certify(args: argparse.Namespace) -> int:
@@ -54,7 +46,7 @@ def _certify(args: argparse.Namespace) -> int:
         from quadlab.experiments.cli import UsageError
 
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    spec = ScenarioSpec.load(args.scenarios) if args.scenarios else default_spec()
+    spec = ScenarioSpec.load(args.scenarios) if args.scenarios else ScenarioSpec()
     if args.trajectory:
         world, traj = load_world(args.map), read_trajectory(args.trajectory)
     else:

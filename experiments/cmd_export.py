@@ -78,8 +78,8 @@ def _export(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     from quadlab.control import CRAZYFLIE, report_gains
     from quadlab.control.loops import fly
+    from quadlab.control.scenarios import lab_loops
     from quadlab.control.tracking import tracking_controllers
-    from quadlab.experiments.cmd_plan import lab_loops
     from quadlab.experiments.figures import flight_figure
     from quadlab.experiments.pipeline import loop_limits
     from quadlab.maps import load_world

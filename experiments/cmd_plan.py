@@ -46,30 +46,15 @@ def plan_options(args: argparse.Namespace) -> dict:
     return opts
 
 
-LAB_LOOPS = ("onboard:mellinger", "offboard:report")
-"""The lab's firmware loops a default ``--optimize-time`` trajectory is certified in (when
-the firmware bindings are installed): uploaded and tracked by Mellinger, or the report's
-controller offboard at 100 Hz with 15 ms latency. The firmware's Lee controller is left out
-of the default: it has no position integral (``ctrlLee.Kpos_I`` is 0), so with the set's
-+-5 % mass and thrust errors combined it hovers up to 0.11 m off the goal, beyond the goal
-tolerance, on any trajectory (tests/experiments/test_flight_ready.py); name
-``onboard:lee`` to certify against it."""
-
-
-def lab_loops() -> tuple[str, ...]:
-    """LAB_LOOPS where the firmware bindings are installed, else none."""
-    from quadlab.control.firmware import firmware_available
-
-    return LAB_LOOPS if firmware_available() else ()
-
-
 def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
-    """Flight setups for ``--trackable-by``: by default with ``--optimize-time`` quadlab's
-    and RotorPy's controllers in the direct loop, and the LAB_LOOPS when cffirmware is
-    installed (the trajectories the lab flies are certified by flying them); none for
-    'none'."""
+    """Flight setups for ``--trackable-by``: by default with ``--optimize-time`` the loops
+    the lab flies (``control.scenarios.default_setups``: quadlab's controller in the direct
+    loop, and the firmware's LAB_LOOPS when cffirmware is installed; the trajectories the
+    lab flies are certified by flying them); none for 'none'."""
     if option is None:
-        return ("report", "rotorpy", *lab_loops()) if optimize_time else ()
+        from quadlab.control.scenarios import default_setups
+
+        return default_setups() if optimize_time else ()
     if option.strip().lower() == "none":
         return ()
     return tuple(n.strip() for n in option.split(",") if n.strip())
@@ -93,8 +78,9 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
         help="with --optimize-time: comma-separated controllers (report, rotorpy) or "
         "loop:controller names (onboard:mellinger, onboard:lee, offboard:report, ...) of the "
         "scenario set (rates, model errors, motor lag, gusts, noise) the trajectory is "
-        "certified across (default: report, rotorpy and, with the firmware bindings "
-        "installed, onboard:mellinger and offboard:report); the flight-ready trajectory is "
+        "certified across (default: the lab's loops, report and, with the firmware bindings "
+        "installed, onboard:mellinger and offboard:report; name rotorpy for RotorPy's "
+        "SE3Control); the flight-ready trajectory is "
         "optimised against their tracking budget and tightened where a flight falls short, "
         "or the command says why none is; 'none': the optimised trajectory, uncertified",
     )

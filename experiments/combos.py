@@ -29,8 +29,8 @@ DEFAULT_TRAJECTORIES = TRAJECTORIES[:3]
 """What ``compare`` runs by default."""
 FLIGHT_READY_SETUPS = ("report",)
 """The controller compare's flight-ready trajectories are certified across: the one compare
-flies them with (``quadlab trajectory --optimize-time`` certifies across RotorPy's and the
-lab's firmware loops too)."""
+flies them with (``quadlab trajectory --optimize-time`` certifies across the lab's firmware
+loops too, where they are installed)."""
 ROW_KEYS = (
     "map",
     "planner",

@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 from quadlab.control import CRAZYFLIE
 from quadlab.control.loops import fly
+from quadlab.control.scenarios import LAB_LOOPS
 from quadlab.control.simulator import FlightLog
 from quadlab.control.tracking import tracking_controllers
-from quadlab.experiments.cmd_plan import LAB_LOOPS
 from quadlab.experiments.results import strict_json
 from quadlab.maps import World, load_world
 from quadlab.trajopt.exports import read_trajectory
@@ -45,7 +45,7 @@ from quadlab.trajopt.exports import read_trajectory
 LOOPS = tracking_controllers((*LAB_LOOPS, "onboard:lee", "direct:report"))
 """The lab's firmware loops (the offboard one through the lab's 100 Hz, 15 ms link), the
 firmware's Lee controller (flown here nominally; left out of the default scenario set, see
-``cmd_plan.LAB_LOOPS``) and the direct loop."""
+``control.scenarios.LAB_LOOPS``) and the direct loop."""
 
 
 def _row(world: World, log: FlightLog) -> dict[str, Any]:

@@ -172,7 +172,7 @@ def flight_ready_trajectory(
         margin: m every scenario's flight keeps from every obstacle.
         limits: DynamicLimits of the trajectory (default: the pipeline's aggressive ones,
             against the firmware's thrust ceiling when the set flies a firmware loop).
-        spec: the ScenarioSpec (default: ``ScenarioSpec()``).
+        spec: the ScenarioSpec (default: ``ScenarioSpec()``, the lab's loops).
         budget: the starting TrackingBudget (default: the calibrated budget of the set's
             first setup, ``control.budgets.budget_for``; the rounds tighten it where any
             setup's flights fall short).

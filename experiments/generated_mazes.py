@@ -5,6 +5,8 @@ time-optimal bound.
 
     python3 -m quadlab.experiments.generated_mazes [--seeds 50] [--setups report,rotorpy]
         [--json FILE]
+
+``--setups`` defaults to the lab's loops (``control.scenarios.default_setups``).
 """
 
 from __future__ import annotations
@@ -77,10 +79,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--first", type=int, default=0)
-    ap.add_argument("--setups", default="report,rotorpy")
+    ap.add_argument("--setups", default=None, help="default: the lab's loops")
     ap.add_argument("--json", default=None, metavar="FILE")
     args = ap.parse_args(argv)
-    setups = tuple(s.strip() for s in args.setups.split(",") if s.strip())
+    if args.setups is None:
+        from quadlab.control.scenarios import default_setups
+
+        setups = default_setups()
+    else:
+        setups = tuple(s.strip() for s in args.setups.split(",") if s.strip())
     rows = []
     for seed in range(args.first, args.first + args.seeds):
         r = maze_row(seed, setups)

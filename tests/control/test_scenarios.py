@@ -71,7 +71,7 @@ def test_typos_and_bad_ranges_are_named(tmp_path, capsys):
     assert err.count("\n") == 1 and "unknown key 'max_latncy'" in err
 
 
-def test_a_gentle_trajectory_is_flight_ready_and_a_fast_one_is_not(capsys):
+def test_a_gentle_trajectory_is_flight_ready_and_a_fast_one_is_not(capsys, tmp_path):
     """Constant velocity at 0.5 m/s on the lab leg keeps 0.25 m in every scenario; the
     optimised trajectory without the tracking search does not: RotorPy's law (no angular
     feedforward) cuts its corners, and the certificate names a failing scenario as worst."""
@@ -87,8 +87,11 @@ def test_a_gentle_trajectory_is_flight_ready_and_a_fast_one_is_not(capsys):
     assert bad.worst.scenario.setup == "rotorpy" and bad.worst.min_clearance < 0.25
     doc = bad.as_dict()
     assert doc["scenarios"] == len(spec.scenarios()) == len(doc["rows"])
-    # the command line says the same and exits 1
+    # the command line says the same and exits 1 (RotorPy's SE3Control is named in the
+    # set's file: the default set is the lab's loops)
+    (tmp_path / "set.json").write_text(json.dumps({"setups": ["report", "rotorpy"]}))
     args = ["certify", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    args += ["--scenarios", str(tmp_path / "set.json")]
     assert main([*args, "--trackable-by", "none", "--json"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert out["flight_ready"] is False and not out["worst"]["keeps_margin"]

@@ -80,18 +80,19 @@ def test_trajectory_bad_speed_exits_2(tmp_path, capsys):
 
 
 def test_optimize_time_is_flight_ready_in_the_lab_loops_unless_told(tmp_path, capsys):
-    """The issue's command line gives a trajectory certified across both direct-loop
-    controllers' and the lab's firmware loops' scenarios, planned against the firmware's
-    thrust ceiling; 'none' gives the uncertified optimised one."""
+    """The issue's command line gives a trajectory certified across the lab's loops'
+    scenarios (the report's controller direct, and the firmware loops where installed),
+    planned against the firmware's thrust ceiling; 'none' gives the uncertified optimised
+    one."""
     from quadlab.control.firmware import firmware_available
-    from quadlab.experiments.cmd_plan import LAB_LOOPS
+    from quadlab.control.scenarios import LAB_LOOPS
 
     args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
     assert main([*args, "--csv", str(tmp_path / "t.csv")]) == 0
     s = json.loads(capsys.readouterr().out)
     loops = set(LAB_LOOPS) if firmware_available() else set()
     assert s["kind"] == "min-snap-flight-ready" and s["flight_ready"]
-    assert set(s["scenario_setups"]) == {"report", "rotorpy"} | loops
+    assert set(s["scenario_setups"]) == {"report"} | loops
     assert s["worst_clearance"] >= 0.25 and s["keeps_margin"]
     assert s["duration"] / s["point_mass_limit"] == pytest.approx(s["duration_over_point_mass"])
     if loops:  # 80 % of the firmware's 0.48 N over 30 g (16.0 m/s^2), not of 19.17 m/s^2

@@ -97,7 +97,7 @@ def test_export_writes_everything(tmp_path, capsys):
     doc = json.loads((out / "export.json").read_text())
     assert {"settings", "margins", "limits", "software", "simulation", "crazyflie"} <= doc.keys()
     from quadlab.control.firmware import firmware_available
-    from quadlab.experiments.cmd_plan import LAB_LOOPS
+    from quadlab.control.scenarios import LAB_LOOPS
     from quadlab.trajopt.exports import read_crazyflie
 
     loops = list(LAB_LOOPS) if firmware_available() else []
