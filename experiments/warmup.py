@@ -21,6 +21,7 @@ KERNELS = {
     "quadlab.trajopt.qp._closed_form_kernel": "_r4",
     "quadlab.control._kernels": "simulate_loop",
     "quadlab.trajopt.spatiotemporal._penalty_kernel": "corridor_penalty",
+    "quadlab.trajopt.spatiotemporal._minco_kernel": "gbtrf",
 }
 """Kernel modules and one function of each whose cache index marks it compiled."""
 

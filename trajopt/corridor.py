@@ -123,6 +123,7 @@ def grow_corridor(
     spacing: float = 0.02,
     overlap: float = 0.1,
     max_boxes: int = 31,
+    min_overlap: float = 0.01,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(joins (S - 1, 3), boxes (S, 6)): few large free boxes covering ``path`` in order.
 
@@ -131,11 +132,15 @@ def grow_corridor(
     room) and the walk goes on while the path stays inside it; the next box grows from the
     point ``overlap`` m back along the path inside the last one, which is also the join
     the optimiser starts from. A path of straight segments keeping more than ``margin``
-    gives boxes that each overlap the next (the join lies inside both).
+    gives boxes that each overlap the next (the join lies inside both), by at least
+    ``min_overlap`` m in every axis (a trajectory keeps a budget from both boxes' faces at
+    the join: boxes that only touch, e.g. one below a path that runs along its top face and
+    one above it, leave it none).
 
     Raises:
-        TrajoptError: a path point is not ``margin`` clear (naming it), or more than
-            ``max_boxes`` boxes would be needed.
+        TrajoptError: a path point is not ``margin`` clear (naming it), more than
+            ``max_boxes`` boxes would be needed, or two boxes overlap by less than
+            ``min_overlap`` (naming where).
     """
     pts = np.asarray(path, dtype=float)
     dense = [pts[0]]
@@ -169,6 +174,16 @@ def grow_corridor(
             )
         i = max(i + 1, j - back)
         joins.append(dense[i])
+    for k in range(len(boxes) - 1):
+        a, b = boxes[k], boxes[k + 1]
+        thick = np.minimum(a[1::2], b[1::2]) - np.maximum(a[0::2], b[0::2])
+        if thick.min() < min_overlap:
+            raise TrajoptError(
+                f"corridor boxes {k} and {k + 1} overlap by only {max(thick.min(), 0.0):.3f} m "
+                f"(axis {'xyz'[int(np.argmin(thick))]}) at {np.round(joins[k], 3).tolist()}: "
+                f"the free space keeping {margin:g} m is too thin there for a corridor (plan "
+                "with a larger margin)"
+            )
     return np.array(joins).reshape(-1, 3), np.array(boxes)
 
 

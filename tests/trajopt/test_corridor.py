@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from quadlab.maps import load_world, world_from_dict
+from quadlab.maps import World, load_world, world_from_dict
 from quadlab.planners import NoPathError, PlanningError, plan
 from quadlab.trajopt import TrajoptError
 from quadlab.trajopt.corridor import box_distance, build_corridor, grow_box, grow_corridor, is_free
@@ -97,6 +97,27 @@ def test_the_hurdle_window_gets_a_corridor_only_with_a_small_margin():
         )  # through the opening
 
 
+def test_boxes_that_only_touch_are_named_not_a_corridor():
+    # hypothesis's find: a path at z = 1 between a block 9.4 cm below its height and one
+    # 9.4 cm above, margin 0.1 m: the box before that gap grew down from the path, the box
+    # after it up, and they met in the plane z = 1 (no room for a budget at the join)
+    w = World(
+        np.array([0.0, 4.0, 0.0, 4.0, 0.0, 2.0]),
+        np.array(
+            [
+                [0.0, 1.0, 2.0, 3.0, 1.09375, 2.09375],
+                [0.0, 1.0, 0.0, 1.0, 0.0, 0.5],
+                [0.0, 1.0, 2.0, 3.0, 0.875, 0.90625],
+            ]
+        ),
+        start=np.array([0.2, 0.2, 1.0]),
+        goal=np.array([3.8, 3.8, 1.0]),
+    )
+    path = plan(w, resolution=0.2, margin=0.15, shortcut=True).path
+    with pytest.raises(TrajoptError, match=r"overlap by only 0\.000 m \(axis z\)"):
+        grow_corridor(w, path, 0.1)
+
+
 @settings(max_examples=40, deadline=None)
 @given(box_worlds(), st.sampled_from([0.1, 0.25]))
 def test_a_grown_corridor_is_free_overlapping_and_covers_the_path(world, margin):
@@ -114,7 +135,7 @@ def test_a_grown_corridor_is_free_overlapping_and_covers_the_path(world, margin)
             assert np.all(q >= box[0::2] - 1e-9) and np.all(q <= box[1::2] + 1e-9)
         lo = np.maximum(boxes[k][0::2], boxes[k + 1][0::2])
         hi = np.minimum(boxes[k][1::2], boxes[k + 1][1::2])
-        assert np.all(hi - lo > 0)
+        assert np.all(hi - lo >= 0.01)  # grow_corridor's min_overlap
     # every point of the path, 1 cm apart, lies in some box
     pts = np.vstack(
         [

@@ -98,9 +98,38 @@ def test_minco_adjoint_is_the_gradient(S, seed):
     np.testing.assert_allclose(gq, fd_q, atol=1e-5 * scale)
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 31), st.floats(0.05, 5.0), st.integers(0, 2**31 - 1))
+def test_the_compiled_banded_lu_solves_as_lapack_does(S, spread, seed):
+    # the compiled LU (LAPACK's dgbtf2 algorithm, _minco_kernel) against scipy's LAPACK
+    # dgbtrf/dgbtrs on M(T) with durations spread over [0.05, 5] s: both ways, solutions
+    # agree to 1e-8 of their size (M(T)'s powers up to T^7 make it ill-conditioned; FMA in
+    # LAPACK's BLAS can break near-ties in the pivot search differently, so the pivots may
+    # differ) and the residual is at rounding level (1e-13 of |M| |x|)
+    from scipy.linalg import lapack
+
+    rng = np.random.default_rng(seed)
+    minco = MincoSystem(S)
+    T = np.exp(rng.uniform(np.log(0.05), np.log(0.05 + spread), S))
+    M = minco.matrix(T)
+    ab = np.zeros((2 * minco._lower + minco._upper + 1, 8 * S))
+    ab.flat[minco._band_flat] = M[minco._rows, minco._cols]
+    lu, piv, info = lapack.dgbtrf(ab, minco._lower, minco._upper)
+    assert info == 0
+    f = minco.factor(T)
+    b = rng.normal(size=(8 * S, 3))
+    for trans, A in ((0, M), (1, M.T)):
+        ref, _ = lapack.dgbtrs(lu, minco._lower, minco._upper, b, piv, trans=trans)
+        x = minco._solve(f, b, trans)
+        np.testing.assert_allclose(x, ref, atol=1e-8 * np.abs(ref).max())
+        assert np.abs(A @ x - b).max() <= 1e-13 * np.abs(A).max() * np.abs(x).max() * 8 * S
+
+
 def test_minco_rejects_a_bad_piece_count():
     with pytest.raises(TrajoptError, match="pieces >= 1"):
         MincoSystem(0)
+    with pytest.raises(TrajoptError, match="expected 3 durations"):
+        MincoSystem(3).factor(np.ones(2))
 
 
 def _lab_problem(budget: TrackingBudget | None = None, world: str = "window_wall"):

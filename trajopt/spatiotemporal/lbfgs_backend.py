@@ -53,6 +53,27 @@ to 2.93 s instead of 3.10 s and pillar_forest (14) to 5.42 s instead of 5.62 s; 
 to 9 pieces converge to within 1 ms of the same durations."""
 RESTART_GAIN = 1e-4
 """s: L-BFGS-B is restarted from its result while a restart lowers the objective by more."""
+STALL_ITERATIONS = 100
+"""A weight's round also stops when this many iterations lowered the objective by less than
+RESTART_GAIN (a creep worth less than 0.1 ms of flight: lab_maze_3 took 3889 iterations to
+3.019 s, and stops at 2379 with 3.023 s; maze_2022_3's creep, 0.8 ms per 100 iterations,
+goes on to the iteration cap)."""
+
+
+class _StallStop:
+    """L-BFGS-B's callback: StopIteration after STALL_ITERATIONS iterations that gained
+    less than RESTART_GAIN."""
+
+    def __init__(self) -> None:
+        self.values: list[float] = []
+
+    def __call__(self, intermediate_result: object) -> None:
+        self.values.append(float(intermediate_result.fun))  # type: ignore[attr-defined]
+        v = self.values
+        if len(v) > STALL_ITERATIONS and v[-STALL_ITERATIONS - 1] - v[-1] < RESTART_GAIN:
+            raise StopIteration
+
+
 FTOL = 1e-9
 """L-BFGS-B's relative reduction of the objective (s) at which a weight's round stops."""
 SUBDIVISIONS = 2
@@ -209,6 +230,7 @@ def solve_corridor(
                 jac=True,
                 method="L-BFGS-B",
                 bounds=bounds,
+                callback=_StallStop(),
                 options={"maxiter": left, "maxcor": 20, "ftol": FTOL, "gtol": 1e-7},
             )
             if not np.all(np.isfinite(res.x)):

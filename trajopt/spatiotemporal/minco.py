@@ -10,7 +10,8 @@ end's derivatives 0..3. For a function J(c, T), with M^T lam = dJ/dc,
 
     dJ/dq_j = lam[row of join j],   dJ/dT_i = dJ/dT_i (explicit) - lam^T (dM/dT_i) c,
 
-one banded LU factorisation and a solve each way (GCOPTER's evaluation; ``MincoSystem``).
+one banded LU factorisation and a solve each way (GCOPTER's evaluation; ``MincoSystem``;
+compiled in ``_minco_kernel``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from math import factorial
 import numpy as np
 from quadlab.trajopt.basis import falling
 from quadlab.trajopt.errors import TrajoptError
+from quadlab.trajopt.spatiotemporal._minco_kernel import band_values, gbtrf, gbtrs, implicit_dT
 
 DEGREE = 7
 """Degree of every piece: the Crazyflie's piece format (poly4d, 8 coefficients)."""
@@ -62,7 +64,8 @@ class MincoSystem:
             self._piece[var],
         )
         self._var_dcoef = self._coef[var] * self._power[var]
-        self._var_dpower = self._power[var] - 1
+        self._var_dpower = (self._power[var] - 1).astype(np.int64)
+        self._power_int = self._power.astype(np.int64)
         self._band_flat = np.ravel_multi_index(
             (self._lower + self._upper + self._rows - self._cols, self._cols),
             (2 * self._lower + self._upper + 1, 8 * S),
@@ -87,18 +90,18 @@ class MincoSystem:
         return B
 
     def factor(self, T: np.ndarray) -> MincoFactor:
-        """M(T) factorised once (LAPACK's banded LU with partial pivoting, ``gbtrf``), for
-        ``coefficients`` and ``adjoint`` at the same durations T (S,)."""
-        from scipy.linalg import lapack
-
-        T = np.asarray(T, float)
-        lo, up = self._lower, self._upper
-        ab = np.zeros((2 * lo + up + 1, 8 * self.pieces))
-        ab.flat[self._band_flat] = self._values(T)
-        lu, piv, info = lapack.dgbtrf(ab, lo, up)
-        if info != 0:
+        """M(T) factorised once (banded LU with partial pivoting, LAPACK's ``gbtf2``
+        compiled: ``_minco_kernel``), for ``coefficients`` and ``adjoint`` at the same
+        durations T (S,)."""
+        T = np.ascontiguousarray(T, dtype=float)
+        if T.shape != (self.pieces,):
+            raise TrajoptError(f"MINCO: expected {self.pieces} durations, got shape {T.shape}")
+        ab = np.empty((2 * self._lower + self._upper + 1, 8 * self.pieces))
+        band_values(T, self._coef, self._power_int, self._piece, self._band_flat, ab)
+        piv = np.empty(8 * self.pieces, dtype=np.int64)
+        if gbtrf(ab, self._lower, self._upper, piv) != 0:
             raise TrajoptError(f"MINCO's system is singular at durations {T.tolist()}")
-        return MincoFactor(T, lu, piv)
+        return MincoFactor(T, ab, piv)
 
     def coefficients(
         self,
@@ -122,27 +125,35 @@ class MincoSystem:
     ) -> tuple[np.ndarray, np.ndarray]:
         """(dJ/dq (S - 1, 3), the implicit part of dJ/dT (S,)) for dJ/dc ``grad_c`` (8S, 3)
         at the solution ``c`` of M(T) c = B(q) (``factor``: ``self.factor(T)``)."""
-        T = np.asarray(T, float)
+        T = np.ascontiguousarray(T, dtype=float)
         f = factor or self.factor(T)
-        lam = self._solve(f, np.asarray(grad_c, float), 1)
-        grad_q = lam[self._join_rows]
-        dv = self._var_dcoef * T[self._var_piece] ** self._var_dpower
-        contrib = dv * np.einsum("ek,ek->e", lam[self._var_rows], c[self._var_cols])
-        grad_T = -np.bincount(self._var_piece, contrib, minlength=self.pieces)
-        return grad_q, grad_T
+        lam = self._solve(f, grad_c, 1)
+        grad_T = np.empty(self.pieces)
+        implicit_dT(
+            T,
+            lam,
+            np.ascontiguousarray(c, dtype=float),
+            self._var_rows,
+            self._var_cols,
+            self._var_dcoef,
+            self._var_dpower,
+            self._var_piece,
+            grad_T,
+        )
+        return lam[self._join_rows], grad_T
 
     def _solve(self, f: MincoFactor, rhs: np.ndarray, trans: int) -> np.ndarray:
-        from scipy.linalg import lapack
-
-        x, info = lapack.dgbtrs(f.lu, self._lower, self._upper, rhs, f.pivots, trans=trans)
-        if info != 0:
-            raise TrajoptError(f"MINCO's banded solve failed (LAPACK info {info})")
+        x = np.array(rhs, dtype=float, order="C")  # a copy: solved in place
+        if x.shape != (8 * self.pieces, 3):
+            raise TrajoptError(f"MINCO: expected ({8 * self.pieces}, 3) values, got {x.shape}")
+        gbtrs(f.lu, self._lower, self._upper, f.pivots, x, trans)
         return x
 
 
 @dataclass(frozen=True, eq=False)
 class MincoFactor:
-    """M(T)'s banded LU factors (LAPACK ``gbtrf``'s layout) at durations T (S,)."""
+    """M(T)'s banded LU factors (LAPACK ``gbtrf``'s layout and 0-based pivots) at durations
+    T (S,)."""
 
     durations: np.ndarray
     lu: np.ndarray
