@@ -12,11 +12,12 @@ from __future__ import annotations
 import pytest
 from quadlab.experiments.firmware_report import report_map
 
-MAPS = ["maze_2022_1", "test_over_under"]
+MAPS = ["maze_2022_1", "maze_2022_3", "test_over_under"]
 """maze_2022_2 has no flight-ready trajectory (its goal is 0.301 m from a block: see
-test_cli_trajectory), nor maze_2022_3 across the lab's default set (issue 14's notes);
-test_maze's is certified in the lab's loops by test_cli_trajectory's lab_maze_1 case's
-chain and by tests/experiments/test_flight_ready.py in the direct loop."""
+test_cli_trajectory); test_maze's is certified in the lab's loops by test_cli_trajectory's
+lab_maze_1 case's chain and by tests/experiments/test_flight_ready.py in the direct loop.
+maze_2022_3 is flight-ready across the lab's loops (the default set since RotorPy's
+SE3Control left it; 3.06 s, 19 pieces, every loop here keeping 0.286 m or more)."""
 
 
 @pytest.mark.slow
@@ -24,12 +25,8 @@ chain and by tests/experiments/test_flight_ready.py in the direct loop."""
 def test_the_lab_command_gives_a_file_every_loop_flies(firmware, shared_map, name):
     row = report_map(str(shared_map(f"{name}.json")), rotorpy=name == "maze_2022_1")
     assert "error" not in row, row
-    assert set(row["trackable_by"]) == {
-        "report",
-        "rotorpy",
-        "onboard:mellinger",
-        "offboard:report",
-    }
+    # the default set: the lab's loops
+    assert set(row["trackable_by"]) == {"report", "onboard:mellinger", "offboard:report"}
     cf = row["crazyflie"]
     assert cf["pieces"] <= 31 and cf["bytes"] <= 4096 and cf["keeps_margin"]
     assert cf["max_fit_error"] <= 0.01
