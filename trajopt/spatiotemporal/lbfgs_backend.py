@@ -56,7 +56,7 @@ RESTART_GAIN = 1e-4
 STALL_ITERATIONS = 100
 """A weight's round also stops when this many iterations lowered the objective by less than
 RESTART_GAIN (a creep worth less than 0.1 ms of flight: lab_maze_3 took 3889 iterations to
-3.019 s, and stops at 2379 with 3.023 s; maze_2022_3's creep, 0.8 ms per 100 iterations,
+3.019 s, and stops at 2379 with 3.023 s; maze_2022_3's creep, 1-2 ms per 100 iterations,
 goes on to the iteration cap)."""
 
 
@@ -184,7 +184,12 @@ def solve_corridor(
             for the overlaps' centres.
         durations: (S,) durations to start from (e.g. a previous solution's), s, or None
             for 1.5x trapezoidal times.
-        max_iterations: L-BFGS-B iterations per penalty weight (over its restarts).
+        max_iterations: L-BFGS-B iterations per penalty weight (over its restarts); a
+            weight's round also ends after STALL_ITERATIONS that gained less than
+            RESTART_GAIN, so only maps still gaining reach the cap (maze_2022_3, 19
+            pieces: 2.916 s at 2000 in 1.5 s, 2.864 s at 4000 in 2.2 s, 2.765 s at 8000
+            in 4 s; but test_maze's third round also takes 3361 iterations at 4000 instead
+            of 2992 for the same 3.905 s, 0.3 s of its 2 s target).
 
     Raises:
         SolverError: L-BFGS-B failed, or the result breaks a constraint (which one, where).
