@@ -287,7 +287,9 @@ def _refined(
     for _ in range(refinements):
         if f_hi <= REFINE_SLACK:
             break
-        lam = float(np.clip((REFINE_TARGET - f_lo) / (f_hi - f_lo), 0.2, 0.8))
+        # (a failed flight that lost control can keep its margin: then bisect)
+        gap = f_hi - f_lo
+        lam = float(np.clip((REFINE_TARGET - f_lo) / gap, 0.2, 0.8)) if gap > 0 else 0.5
         mid = replace(
             hi,
             scale=tuple(lo.scales(S) + lam * (hi.scales(S) - lo.scales(S))),
