@@ -19,7 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from quadlab.control import simulate
-from quadlab.experiments.pipeline import make_trajectory
+from quadlab.control.scenarios import ScenarioSpec
+from quadlab.experiments.flight_ready import flight_ready_trajectory
+from quadlab.experiments.pipeline import loop_limits
 from quadlab.maps import World, load_world
 from quadlab.maps.errors import QuadlabError
 from quadlab.maps.generate import lab_maze
@@ -52,8 +54,11 @@ def fly_default(source: str) -> dict[str, Any]:
     w = regression_world(source)
     margin = w.margin if w.margin is not None else 0.25
     try:
-        res = make_trajectory(w, "min-snap", margin=margin, optimize_time=True, trackable_by=SETUPS)
-        log = simulate(res.trajectory, w, robot_radius=margin)
+        # the flight-ready loop itself: make_trajectory's summary would also solve the
+        # point-mass limit (0.2-1.8 s a map), which the baseline does not record
+        ready = flight_ready_trajectory(w, margin, loop_limits(SETUPS), ScenarioSpec(setups=SETUPS))
+        traj = ready.solution.trajectory
+        log = simulate(traj, w, robot_radius=margin)
     except QuadlabError as exc:
         return {
             "success": False,
@@ -72,8 +77,8 @@ def fly_default(source: str) -> dict[str, Any]:
         "min_clearance": clear,
         "margin": margin,
         "reason": None if s["success"] else s["status"],
-        "duration": res.trajectory.duration,
-        "path_length": res.plan.length,
+        "duration": traj.duration,
+        "path_length": ready.plan.length,
     }
 
 
