@@ -268,10 +268,15 @@ class ScenarioResult:
         return float(self.t[int(np.argmax(self.shortfall(world, margin)))])
 
 
+def _outside_room(world: World, p: np.ndarray) -> np.ndarray:
+    """(N,) m each of the points (N, 3) lies outside the room (<= 0: inside)."""
+    return np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
+
+
 def _shortfall_at(world: World, margin: float, p: np.ndarray) -> np.ndarray:
     """(N,) m by which each of the points (N, 3) misses ``margin`` from the obstacles or lies
     outside the room (the larger; <= 0 where it keeps both)."""
-    outside = np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
+    outside = _outside_room(world, p)
     if len(world.obstacles) == 0:
         return outside
     return np.maximum(margin - np.asarray(world.clearance(p)), outside)
@@ -344,8 +349,7 @@ class Certificate:
         world = self.world
 
         def need(r: ScenarioResult, d: np.ndarray, ref: np.ndarray) -> np.ndarray:
-            p = r.positions
-            outside = np.max(np.maximum(world.lower - p, p - world.upper), axis=1)
+            outside = _outside_room(world, r.positions)
             room = np.min(np.minimum(ref - world.lower, world.upper - ref), axis=1)
             return np.where(outside > 0, outside + np.maximum(room, 0.0), -np.inf)
 

@@ -198,7 +198,7 @@ def flight_ready_trajectory(
     history: list[Round] = []
     corridor_time = time.perf_counter() - t0
     durations = None
-    failed: tuple[TrackingBudget, float] | None = None  # last failing budget, its slack
+    failed: tuple[TrackingBudget, Certificate] | None = None  # the last failing round
 
     def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
         nonlocal corridor_time
@@ -242,7 +242,7 @@ def flight_ready_trajectory(
         if lost_control:
             lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
         if np.any(shortfall >= 0):
-            failed = (bud, -history[-1].worst_shortfall)
+            failed = (bud, cert)
             bud = _tightened(bud, shortfall, sol.budget, need)
         traj = sol.trajectory
         joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
@@ -266,14 +266,14 @@ at."""
 
 def _refined(
     best: FlightReady,
-    failed: tuple[TrackingBudget, float],
+    failed: tuple[TrackingBudget, Certificate],
     refinements: int,
     margin: float,
     one_round: Callable[[TrackingBudget], tuple[CorridorSolution, Certificate, tuple]],
 ) -> FlightReady:
     """The fastest flight-ready trajectory of at most ``refinements`` more rounds between
-    the last budget that failed and the one that passed (``best``), by regula falsi on the
-    worst flight's slack (the least a flown sample keeps beyond the margin and the room, m;
+    the last budget that failed (``failed``: it and its certificate) and the one that passed
+    (``best``), by regula falsi on the worst flight's slack (the least a flown sample keeps beyond the margin and the room, m;
     negative: missed): budgets B(l) = B_fail + l (B_pass - B_fail) in every piece's gain
     factor and extra, the slack taken as linear in l and aimed at REFINE_TARGET, l kept in
     [0.2, 0.8] of the bracket so that it shrinks. A tightening step asks each short piece
@@ -281,7 +281,7 @@ def _refined(
     can keep several centimetres to spare (test_maze across report and RotorPy's
     SE3Control: 8 cm at 6.3 s). Every trajectory returned is certified; a round that fails
     or cannot be solved only narrows the bracket or ends the refinement."""
-    lo, f_lo = failed
+    lo, f_lo = failed[0], failed[1].worst_slack()
     hi, f_hi = best.budget, best.certificate.worst_slack()
     S = len(best.boxes)
     for _ in range(refinements):
@@ -325,9 +325,9 @@ def _round_shortfall(
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """((S,) m each piece fell short by in the failing scenarios, -inf where none did;
     (S,) m the error those flights made there toward the walls of the room they left
-    (``Certificate.piece_need``; -inf where none left it); whether a flight lost control). A flight that came closer
-    than the margin or left the room counts on the pieces whose samples came within
-    SAMPLE_TOLERANCE of it. NotFlightReadyError for a flight that failed otherwise (it did
+    (``Certificate.piece_need``; -inf where none left it); whether a flight lost control).
+    A flight that came closer than the margin or left the room counts on the pieces whose
+    samples came within SAMPLE_TOLERANCE of it. NotFlightReadyError for a flight that failed otherwise (it did
     not settle at the goal): neither a tighter budget nor gentler limits can help."""
     missed = []
     lost_control = False

@@ -82,12 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--setups", default=None, help="default: the lab's loops")
     ap.add_argument("--json", default=None, metavar="FILE")
     args = ap.parse_args(argv)
-    if args.setups is None:
-        from quadlab.control.scenarios import default_setups
+    from quadlab.experiments.cmd_plan import trackable_names
 
-        setups = default_setups()
-    else:
-        setups = tuple(s.strip() for s in args.setups.split(",") if s.strip())
+    setups = trackable_names(args.setups, True)
     rows = []
     for seed in range(args.first, args.first + args.seeds):
         r = maze_row(seed, setups)

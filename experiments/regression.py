@@ -55,7 +55,7 @@ def fly_default(source: str) -> dict[str, Any]:
     margin = w.margin if w.margin is not None else 0.25
     try:
         # the flight-ready loop itself: make_trajectory's summary would also solve the
-        # point-mass limit (0.2-1.8 s a map), which the baseline does not record
+        # point-mass limit (up to 1.1 s a map), which the baseline does not record
         ready = flight_ready_trajectory(w, margin, loop_limits(SETUPS), ScenarioSpec(setups=SETUPS))
         traj = ready.solution.trajectory
         log = simulate(traj, w, robot_radius=margin)

@@ -174,9 +174,8 @@ def grow_corridor(
             )
         i = max(i + 1, j - back)
         joins.append(dense[i])
-    for k in range(len(boxes) - 1):
-        a, b = boxes[k], boxes[k + 1]
-        thick = np.minimum(a[1::2], b[1::2]) - np.maximum(a[0::2], b[0::2])
+    lo, hi = box_overlaps(np.array(boxes))
+    for k, thick in enumerate(hi - lo):
         if thick.min() < min_overlap:
             raise TrajoptError(
                 f"corridor boxes {k} and {k + 1} overlap by only {max(thick.min(), 0.0):.3f} m "
@@ -185,6 +184,14 @@ def grow_corridor(
                 "with a larger margin)"
             )
     return np.array(joins).reshape(-1, 3), np.array(boxes)
+
+
+def box_overlaps(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """((S - 1, 3), (S - 1, 3)) lower and upper corners of consecutive (S, 6) boxes' overlaps
+    (empty where some upper <= lower)."""
+    return np.maximum(boxes[:-1, 0::2], boxes[1:, 0::2]), np.minimum(
+        boxes[:-1, 1::2], boxes[1:, 1::2]
+    )
 
 
 def _longest_free_chunk(dense: np.ndarray, i: int, world: World, margin: float) -> np.ndarray:

@@ -17,6 +17,7 @@ import statistics
 import time
 
 from quadlab.control.scenarios import ScenarioSpec
+from quadlab.experiments.cmd_plan import trackable_names
 from quadlab.experiments.flight_ready import NotFlightReadyError, flight_ready_trajectory
 from quadlab.experiments.pipeline import make_trajectory
 from quadlab.maps import load_world
@@ -30,7 +31,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--setups", default="report")
     args = ap.parse_args(argv)
-    spec = ScenarioSpec(setups=tuple(s.strip() for s in args.setups.split(",") if s.strip()))
+    spec = ScenarioSpec(setups=trackable_names(args.setups, True))
     for m in args.maps or DEFAULT_MAPS:
         world = load_world(m)
         opt, cert, peer = [], [], []

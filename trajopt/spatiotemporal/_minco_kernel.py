@@ -69,6 +69,16 @@ def gbtrf(ab, kl, ku, piv):
 
 
 @njit(cache=True)
+def _swap_rows(b, p, j):
+    """Swap rows p and j of b (n, k) in place (nothing when p == j)."""
+    if p != j:
+        for k in range(b.shape[1]):
+            t = b[p, k]
+            b[p, k] = b[j, k]
+            b[j, k] = t
+
+
+@njit(cache=True)
 def gbtrs(ab, kl, ku, piv, b, trans):
     """Solve A x = b (trans 0) or A^T x = b (trans 1) in place with gbtrf's factors."""
     n = ab.shape[1]
@@ -77,12 +87,7 @@ def gbtrs(ab, kl, ku, piv, b, trans):
     if trans == 0:
         for j in range(n - 1):  # L, with the row swaps
             lm = min(kl, n - 1 - j)
-            p = piv[j]
-            if p != j:
-                for k in range(m):
-                    t = b[p, k]
-                    b[p, k] = b[j, k]
-                    b[j, k] = t
+            _swap_rows(b, piv[j], j)
             for i in range(1, lm + 1):
                 f = ab[kv + i, j]
                 for k in range(m):
@@ -108,12 +113,7 @@ def gbtrs(ab, kl, ku, piv, b, trans):
                 f = ab[kv + i, j]
                 for k in range(m):
                     b[j, k] -= f * b[j + i, k]
-            p = piv[j]
-            if p != j:
-                for k in range(m):
-                    t = b[p, k]
-                    b[p, k] = b[j, k]
-                    b[j, k] = t
+            _swap_rows(b, piv[j], j)
 
 
 @njit(cache=True)

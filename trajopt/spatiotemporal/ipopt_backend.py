@@ -9,10 +9,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from quadlab.trajopt.corridor import box_overlaps
 from quadlab.trajopt.errors import SolverError
 from quadlab.trajopt.limits import GRAVITY
 from quadlab.trajopt.spatiotemporal.point_mass import PointMassProblem, PointMassSolution
-from quadlab.trajopt.spatiotemporal.problem import box_overlaps
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 TOLERANCE = 1e-6

@@ -203,11 +203,11 @@ def solve_corridor(
     minco = MincoSystem(S)
     constants = _kernel_constants(p)
 
-    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, MincoFactor]:
+    def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, MincoFactor]:
         q = x[:nq].reshape(S - 1, 3, order="F")
         T = np.exp(x[nq:])  # durations as T = e^tau: L-BFGS-B then steps in relative time
         factor = minco.factor(T)
-        return q, T, minco.coefficients(T, p.start, q, p.goal, factor), factor
+        return T, minco.coefficients(T, p.start, q, p.goal, factor), factor
 
     q0, T0 = _initial(p, joins, durations)
     x = np.concatenate([q0.ravel(order="F"), np.log(T0)])
@@ -218,7 +218,7 @@ def solve_corridor(
     for weight in WEIGHTS:
 
         def fun(xx: np.ndarray, weight: float = weight) -> tuple[float, np.ndarray]:
-            _, T, c, factor = unpack(xx)
+            T, c, factor = unpack(xx)
             if not np.all(np.isfinite(c)):
                 return np.inf, np.zeros_like(xx)
             f, gc, gT, _ = corridor_penalty(c, T, *constants, weight, SMOOTH_MAX)
@@ -248,7 +248,7 @@ def solve_corridor(
             if previous - float(res.fun) < RESTART_GAIN:
                 break
             previous = float(res.fun)
-    _, T, c, _ = unpack(x)
+    T, c, _ = unpack(x)
     coeffs = np.zeros((S, DEGREE + 1, 4))
     coeffs[:, :, :3] = c.reshape(S, DEGREE + 1, 3)
     traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(T)]), coeffs)

@@ -19,9 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from quadlab.trajopt.corridor import box_overlaps
 from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.limits import GRAVITY
-from quadlab.trajopt.spatiotemporal.problem import box_overlaps
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 

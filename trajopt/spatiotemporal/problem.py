@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from quadlab.trajopt.corridor import box_overlaps
 from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.limits import GRAVITY, DynamicLimits
 from quadlab.trajopt.spatiotemporal.budget import TrackingBudget
@@ -108,11 +109,3 @@ class CorridorProblem:
         """Least vertical thrust per unit mass, m/s^2: the limits' least thrust or half the
         weight, whichever is more (no free-fall dives; it also bounds the body rate)."""
         return max(self.limits.min_thrust_fraction * self.limits.max_thrust_accel, 0.5 * GRAVITY)
-
-
-def box_overlaps(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """((S - 1, 3), (S - 1, 3)) lower and upper corners of consecutive (S, 6) boxes' overlaps
-    (empty where some upper <= lower)."""
-    return np.maximum(boxes[:-1, 0::2], boxes[1:, 0::2]), np.minimum(
-        boxes[:-1, 1::2], boxes[1:, 1::2]
-    )
