@@ -22,7 +22,7 @@ CALIBRATED: dict[str, TrackingBudget] = {
     "offboard:report": TrackingBudget(0.0, 0.0, 1.934e-3),
 }
 """Per setup (canonical ``loop:controller``): floor (m), jerk_gain (s^3), accel_gain (s^2),
-from ``python3 -m quadlab.experiments.calibrate_budget`` (123 pieces: five bundled maps at
+from ``python3 -m quadlab.experiments.scripts.calibrate_budget`` (123 pieces: five bundled maps at
 three thrust levels, every setup's scenarios of the default set; 0-15 pieces fell short
 per setup, the rest kept the margin with no budget)."""
 DEFAULT = TrackingBudget(

@@ -37,9 +37,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from quadlab.control.budgets import budget_for
+from quadlab.control.hover import hover_range
 from quadlab.control.scenarios import Certificate, ScenarioSpec, certify
+from quadlab.control.simulator import GOAL_TOLERANCE
 from quadlab.maps import World
-from quadlab.planners import NoPathError, PlanResult, plan
+from quadlab.planners import NoPathError, PlanningError, PlanResult, plan
+from quadlab.planners.endpoints import hover_point
 from quadlab.trajopt import SolverError, TrajoptError
 from quadlab.trajopt.corridor import grow_corridor, with_end_boxes
 from quadlab.trajopt.limits import DynamicLimits
@@ -56,6 +59,12 @@ GUIDE_WIDENING = (0.10, 0.05, 0.0)
 """m the guide path keeps beyond the corridor's margin, tried in order (a path with room
 to spare gives few large boxes; ``trajopt.corridor.grow_corridor``)."""
 
+
+HOVER_ALLOWANCE = 0.005
+"""m the goal's hover keeps beyond the margin for what the hover model
+(``control.hover``) leaves out: gusts of 0.3 m/s and 2 mm of noise took maze_2022_2's
+hovers up to 2 mm closer than the model's sag. The shift is kept as small as that allows:
+the trajectory ends that much away from the goal asked for."""
 
 MAX_BOXES = 31
 """Pieces a flight-ready trajectory has at most (the Crazyflie's 31 without a refit): the
@@ -117,6 +126,7 @@ class FlightReady:
             "optimisation_time": self.optimisation_time,
             "certification_time": self.certification_time,
             "pieces": len(self.boxes),
+            "goal": self.plan.path[-1].tolist(),
             "max_budget": float(self.solution.budget.max()),
             "max_tilt": self.limits.max_tilt,
         }
@@ -145,7 +155,9 @@ def corridor_for(
             p = plan(world, method=method, margin=pm, shortcut=True, **plan_options)
             joins, boxes = grow_corridor(world, p.path, margin, max_boxes=MAX_BOXES - 2)
             joins, boxes = with_end_boxes(world, joins, boxes, p.path[0], p.path[-1], margin)
-        except (NoPathError, TrajoptError) as exc:
+        except (NoPathError, PlanningError, TrajoptError) as exc:
+            # (a widened guide's endpoint may not join the grid: the next is less wide; the
+            # last, at the margin itself, raises what it raised)
             error = exc
             continue
         return p, joins, boxes
@@ -192,6 +204,9 @@ def flight_ready_trajectory(
     spec = spec or ScenarioSpec()
     lim = limits or loop_limits(spec.setups)
     t0 = time.perf_counter()
+    goal = plan_options.get("goal", world.goal)
+    if goal is not None:
+        plan_options = {**plan_options, "goal": hover_goal(world, goal, margin, spec)}
     p, joins, boxes = corridor_for(world, margin, method, **plan_options)
     start, goal = p.path[0], p.path[-1]  # the planner's exact endpoints
     bud = budget or budget_for(spec.setups[:1])
@@ -253,6 +268,24 @@ def flight_ready_trajectory(
         f"({w.status}, clearance {w.min_clearance:.3f} m"
         + ("" if w.inside_room else ", left the room")
         + f", margin {margin:g} m)"
+    )
+
+
+def hover_goal(world: World, goal: object, margin: float, spec: ScenarioSpec) -> np.ndarray:
+    """(3,) the point the trajectory ends at: ``goal``, or where it lacks the room for the
+    set's hovers (a loop without a position integral settles below or above its setpoint
+    when the vehicle is heavier or weaker than it believes, ``control.hover``), the nearest
+    point straight above or below it that has the room (margin + HOVER_ALLOWANCE on the
+    whole vertical range of the set's hovers) and keeps every hover within GOAL_TOLERANCE
+    of ``goal`` (``planners.endpoints.hover_point``). maze_2022_2's goal is 0.301 m above
+    a block: the report's controller with 5 % less thrust hovers 5.8 cm below its setpoint,
+    so it ends 1.2 cm higher."""
+    g = np.asarray(goal, dtype=float)
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        return g  # the planner names the bad goal
+    below, above = hover_range(spec.scenarios())
+    return hover_point(
+        world, g, margin + HOVER_ALLOWANCE, below, above, GOAL_TOLERANCE - max(below, above)
     )
 
 

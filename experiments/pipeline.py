@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 
+import numpy as np
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
 from quadlab.trajopt import (
@@ -234,13 +235,18 @@ def flight_ready_result(
     traj = fr.solution.trajectory
     t0 = time.perf_counter()
     options = {**fr.summary(), "scenario_setups": list(setups)}
+    problem = PointMassProblem(
+        fr.boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), limits.thrust_accel
+    )
+    joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
     try:  # a figure to report against: its failure is recorded, not raised
-        pm = solve_point_mass(
-            PointMassProblem(
-                fr.boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), limits.thrust_accel
-            ),
-            start_from=traj,
-        )
+        try:
+            pm = solve_point_mass(problem, start_from=traj)
+        except SolverError:
+            # IPOPT's restoration phase can call the problem infeasible from one start
+            # (generated maze 5 from its trajectory); its joins at bang-bang times are the
+            # other start (1.446 s there)
+            pm = solve_point_mass(problem, joins=joins)
         options.update(
             point_mass_limit=pm.duration, duration_over_point_mass=traj.duration / pm.duration
         )

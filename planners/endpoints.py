@@ -68,3 +68,34 @@ def snap_to_grid(grid: OccupancyGrid, point: np.ndarray, name: str) -> np.ndarra
         f"{grid.world.name} with margin {grid.margin:g} m: no free voxel within {SNAP_RADIUS} voxels "
         "is reachable in a straight line (use a finer resolution or a smaller margin)"
     )
+
+
+def hover_point(
+    world: World,
+    goal: np.ndarray,
+    clearance: float,
+    below: float,
+    above: float,
+    max_shift: float,
+    step: float = 1e-3,
+) -> np.ndarray:
+    """(3,) the point nearest ``goal`` straight above or below it (within ``max_shift`` m)
+    where a vehicle that hovers anywhere from ``below`` m under to ``above`` m over it keeps
+    ``clearance`` m from every obstacle and stays inside the bounds: ``goal`` itself when it
+    has that room or no such point exists (a certificate then finds the hover too close).
+
+    The shifts d = 0, -step, +step, -2 step, ... (m) are tried nearest first, each hover
+    segment checked exactly (``segments_clearance``, which no thin wall slips through).
+    """
+    g = np.asarray(goal, dtype=float)
+    n = int(np.floor(max(max_shift, 0.0) / step + 1e-9))
+    k = np.arange(-n, n + 1)
+    d = k[np.argsort(np.abs(k), kind="stable")] * step  # 0, -step, +step, ...
+    ez = np.array([0.0, 0.0, 1.0])
+    lo = g + (d[:, None] - below) * ez
+    hi = g + (d[:, None] + above) * ez
+    ok = segments_clearance(lo, hi, world.obstacles) >= clearance
+    ok &= np.array([world.contains(a) and world.contains(b) for a, b in zip(lo, hi, strict=True)])
+    if ok[0] or not np.any(ok):
+        return g
+    return g + d[int(np.argmax(ok))] * ez

@@ -17,7 +17,7 @@ import statistics
 import time
 
 from quadlab.control.scenarios import ScenarioSpec
-from quadlab.experiments.cmd_plan import trackable_names
+from quadlab.experiments.cli.plan import trackable_names
 from quadlab.experiments.flight_ready import NotFlightReadyError, flight_ready_trajectory
 from quadlab.experiments.pipeline import make_trajectory
 from quadlab.maps import load_world

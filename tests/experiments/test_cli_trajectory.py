@@ -102,15 +102,25 @@ def test_optimize_time_is_flight_ready_in_the_lab_loops_unless_told(tmp_path, ca
     assert json.loads(capsys.readouterr().out)["kind"] == "min-snap-optimized"
 
 
-def test_a_goal_too_close_for_the_scenarios_exits_1_saying_why(tmp_path, capsys, shared_map):
-    # maze_2022_2's goal is 0.301 m above a block and the report controller's hover there
-    # sags 5.5 cm with 5 % less thrust, closer than the margin on any trajectory: a
-    # well-formed request without a flight-ready answer exits 1 (as certify does) with one
-    # line naming the worst scenario and why the rounds stopped
-    args = ["trajectory", str(shared_map("maze_2022_2.json")), "--kind", "min-snap"]
-    args += ["--optimize-time", "--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
+def test_a_goal_too_close_for_the_scenarios_exits_1_saying_why(tmp_path, capsys):
+    # a goal 0.26 m above a block: the report controller's hover there sags 5.8 cm with 5 %
+    # less thrust, and no end point within the goal tolerance leaves it the room (it would
+    # have to rise 5.3 cm, and its hovers then reach 0.11 m above the goal): a well-formed
+    # request without a flight-ready answer exits 1 (as certify does) with one line naming
+    # the worst scenario and why the rounds stopped
+    world = {
+        "bounds": {"extents": [0, 4, 0, 2, 0, 1.6]},
+        "blocks": [{"extents": [2.9, 4, 0, 2, 0, 0.5]}],
+        "start": [0.5, 1.0, 1.2],
+        "goal": [3.6, 1.0, 0.76],
+    }
+    path = tmp_path / "low_goal.json"
+    path.write_text(json.dumps(world))
+    args = ["trajectory", str(path), "--kind", "min-snap", "--optimize-time"]
+    args += ["--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
     assert main(args) == 1
     err = capsys.readouterr().err.strip()
-    assert err.startswith("quadlab: not flight-ready: maze_2022_2:") and "\n" not in err
-    assert "a tighter budget stopped helping; worst scenario report, 500 Hz" in err
+    assert err.startswith("quadlab: not flight-ready: low_goal:") and "\n" not in err
+    assert "a tighter budget stopped helping; worst scenario report, 500 Hz, thrust -5.0%" in err
+    assert "hovering at the goal" in err
     assert not (tmp_path / "t.csv").exists()

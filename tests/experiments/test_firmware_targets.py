@@ -10,11 +10,11 @@ at most 31."""
 from __future__ import annotations
 
 import pytest
-from quadlab.experiments.firmware_report import report_map
+from quadlab.experiments.scripts.firmware_report import report_map
 
 MAPS = ["maze_2022_1", "maze_2022_3", "test_over_under"]
-"""maze_2022_2 has no flight-ready trajectory (its goal is 0.301 m from a block: see
-test_cli_trajectory); test_maze's is certified in the lab's loops by test_cli_trajectory's
+"""maze_2022_2's trajectory ends 1.2 cm above its goal, which lacks the room for the
+report controller's hover (tests/experiments/test_flight_ready.py); test_maze's is certified in the lab's loops by test_cli_trajectory's
 lab_maze_1 case's chain and by tests/experiments/test_flight_ready.py in the direct loop.
 maze_2022_3 is flight-ready across the lab's loops (the default set since RotorPy's
 SE3Control left it; 3.06 s, 19 pieces, every loop here keeping 0.286 m or more)."""

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 from quadlab.control.budgets import CALIBRATED, budget_for
 from quadlab.control.errors import ControlError
 from quadlab.control.scenarios import ScenarioSpec
-from quadlab.experiments.calibrate_budget import fit_envelope, piece_features
 from quadlab.experiments.flight_ready import (
     TIGHTEN_STEP,
     NotFlightReadyError,
@@ -19,6 +18,7 @@ from quadlab.experiments.flight_ready import (
     corridor_for,
     flight_ready_trajectory,
 )
+from quadlab.experiments.scripts.calibrate_budget import fit_envelope, piece_features
 from quadlab.maps import load_world
 from quadlab.trajopt import TrajoptError
 from quadlab.trajopt.corridor import is_free, with_end_boxes
@@ -172,8 +172,33 @@ def test_a_loop_that_cannot_settle_is_a_named_error():
         flight_ready_trajectory(w, 0.25, spec=spec, rounds=3)
 
 
-# (maze_2022_2 has none: its goal is 0.301 m from a block and the report controller's hover
-# there sags 5.5 cm with 5 % less thrust; tests/experiments/test_cli_trajectory.py)
+def test_a_goal_without_room_for_the_hover_ends_just_above_it(shared_map):
+    # maze_2022_2's goal is 0.301 m above a block, and the report controller (PD) hovers
+    # 5.77 cm below its setpoint with 5 % less thrust (control.hover): the trajectory ends
+    # 1.2 cm higher (margin + 5 mm for the whole hover range), every scenario keeps the
+    # margin, and the hovers stay within the goal tolerance of the goal asked for; the
+    # nominal flight settles within 0.1 m of its end no later than the issue's 1.44 s
+    # (1.434 s here, as ``quadlab fly`` counts it), and of the goal asked for by 1.45 s
+    from quadlab.control.hover import hover_range
+    from quadlab.control.loops import fly
+    from quadlab.control.simulator import GOAL_TOLERANCE, time_at_goal
+    from quadlab.experiments.flight_ready import HOVER_ALLOWANCE
+
+    w = load_world(shared_map("maze_2022_2.json"))
+    spec = ScenarioSpec(setups=("report",))
+    r = flight_ready_trajectory(w, 0.25, spec=spec)
+    traj = r.solution.trajectory
+    end = np.asarray(traj.evaluate(traj.duration))[:3]
+    below, above = hover_range(spec.scenarios())
+    shift = end - w.goal
+    np.testing.assert_allclose(shift[:2], 0.0, atol=1e-9)
+    assert shift[2] == pytest.approx(0.25 + HOVER_ALLOWANCE + below - 0.301, abs=1e-3)
+    assert shift[2] + above <= GOAL_TOLERANCE
+    assert r.certificate.flight_ready and r.certificate.worst.min_clearance >= 0.25
+    assert r.summary()["goal"] == pytest.approx(end.tolist(), abs=1e-9)
+    log = fly(traj, w)
+    assert log.flight_time <= 1.44
+    assert time_at_goal(log.t, log.positions, np.asarray(w.goal)) <= 1.45
 
 
 @pytest.mark.slow
@@ -204,7 +229,7 @@ def test_shared_maps_are_flight_ready_or_say_why(shared_map, name):
 @pytest.mark.parametrize("seed", range(6, 26))
 def test_more_generated_lab_mazes_are_flight_ready(seed):
     # half the issue's 50 in the suite (seeds 0-5 below through the pipeline, with the
-    # point-mass limit; all 50: python3 -m quadlab.experiments.generated_mazes --seeds 50
+    # point-mass limit; all 50: python3 -m quadlab.experiments.scripts.generated_mazes --seeds 50
     # --setups report), here through the loop itself: certified across the report
     # controller's 12 scenarios, every flight keeping 0.25 m and the room, within 31
     # pieces, the trajectory keeping the margin by the margin rule
@@ -225,7 +250,7 @@ def test_more_generated_lab_mazes_are_flight_ready(seed):
 def test_generated_lab_mazes_are_flight_ready(seed):
     # every generated maze has a 0.3 m route by construction, so every one must give a
     # flight-ready trajectory across the report controller's scenarios (the 50-maze study
-    # with RotorPy's controller too: python3 -m quadlab.experiments.generated_mazes),
+    # with RotorPy's controller too: python3 -m quadlab.experiments.scripts.generated_mazes),
     # within 31 pieces and 3x the point-mass limit through its corridor
     from quadlab.experiments.pipeline import make_trajectory
     from quadlab.maps.generate import lab_maze

@@ -55,14 +55,17 @@ RESTART_GAIN = 1e-4
 """s: L-BFGS-B is restarted from its result while a restart lowers the objective by more."""
 STALL_ITERATIONS = 100
 """A weight's round also stops when this many iterations lowered the objective by less than
-RESTART_GAIN (a creep worth less than 0.1 ms of flight: lab_maze_3 took 3889 iterations to
-3.019 s, and stops at 2379 with 3.023 s; maze_2022_3's creep, 1-2 ms per 100 iterations,
-goes on to the iteration cap)."""
+STALL_GAIN."""
+STALL_GAIN = 3e-4
+"""s: the creep over STALL_ITERATIONS that ends a weight's round (0.3 ms of flight, with the
+smoothness term: test_maze's third round creeps at 0.1-0.3 ms per 100 iterations from 1301
+to 2992 of them for 5 ms; lab_maze_3 stops at 2677 iterations with 3.024 s, against 3.023 s
+at 1e-4; maze_2022_3's creep, 1-2 ms per 100 iterations, goes on to the iteration cap)."""
 
 
 class _StallStop:
     """L-BFGS-B's callback: StopIteration after STALL_ITERATIONS iterations that gained
-    less than RESTART_GAIN."""
+    less than STALL_GAIN."""
 
     def __init__(self) -> None:
         self.values: list[float] = []
@@ -70,7 +73,7 @@ class _StallStop:
     def __call__(self, intermediate_result: object) -> None:
         self.values.append(float(intermediate_result.fun))  # type: ignore[attr-defined]
         v = self.values
-        if len(v) > STALL_ITERATIONS and v[-STALL_ITERATIONS - 1] - v[-1] < RESTART_GAIN:
+        if len(v) > STALL_ITERATIONS and v[-STALL_ITERATIONS - 1] - v[-1] < STALL_GAIN:
             raise StopIteration
 
 
@@ -186,7 +189,7 @@ def solve_corridor(
             for 1.5x trapezoidal times.
         max_iterations: L-BFGS-B iterations per penalty weight (over its restarts); a
             weight's round also ends after STALL_ITERATIONS that gained less than
-            RESTART_GAIN, so only maps still gaining reach the cap (maze_2022_3, 19
+            STALL_GAIN, so only maps still gaining reach the cap (maze_2022_3, 19
             pieces: 2.916 s at 2000 in 1.5 s, 2.864 s at 4000 in 2.2 s, 2.765 s at 8000
             in 4 s; but test_maze's third round also takes 3361 iterations at 4000 instead
             of 2992 for the same 3.905 s, 0.3 s of its 2 s target).

@@ -36,15 +36,15 @@ COMPUTING = ("plan", "trajectory", "fly", "certify", "compare", "export", "sweep
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand registered."""
-    from quadlab.experiments import (
-        cmd_certify,
-        cmd_compare,
-        cmd_export,
-        cmd_fly,
-        cmd_maps,
-        cmd_plan,
-        cmd_sweep,
-        cmd_trajectory,
+    from quadlab.experiments.cli import (
+        certify,
+        compare,
+        export,
+        fly,
+        maps,
+        plan,
+        sweep,
+        trajectory,
     )
 
     parser = _Parser(
@@ -54,16 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
         "a failed flight); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (
-        cmd_maps,
-        cmd_plan,
-        cmd_trajectory,
-        cmd_fly,
-        cmd_certify,
-        cmd_compare,
-        cmd_export,
-        cmd_sweep,
-    ):
+    for command in (maps, plan, trajectory, fly, certify, compare, export, sweep):
         command.register(sub)
     return parser
 

@@ -13,7 +13,7 @@
   call every passage through the 0.48 m opening a collision.
 * Then minimum snap with optimised times on the same legs.
 
-    python -m quadlab.experiments.report_maze --out DIR
+    python -m quadlab.experiments.scripts.report_maze --out DIR
 """
 
 from __future__ import annotations

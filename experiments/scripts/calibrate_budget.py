@@ -18,7 +18,7 @@ the least upper envelope of the data: on every calibration piece the budget cove
 clearance its setup's flights lost. The certify-and-tighten loop covers what it misses
 elsewhere; the held-out maps (the shared maps, generated mazes) test it.
 
-``python3 -m quadlab.experiments.calibrate_budget [--jobs N]`` prints the fitted budgets
+``python3 -m quadlab.experiments.scripts.calibrate_budget [--jobs N]`` prints the fitted budgets
 and each setup's worst ratio of observed error to prediction.
 """
 

@@ -50,7 +50,7 @@ def _compare(args: argparse.Namespace) -> int:
 
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if args.preset == "report":
-        from quadlab.experiments.report_maze import LEGS
+        from quadlab.experiments.scripts.report_maze import LEGS
 
         args.maps, args.planners = list(LEGS), ["astar"]
         args.trajectories = ["constant-velocity", "min-snap-flight-ready"]
@@ -85,7 +85,7 @@ def _compare(args: argparse.Namespace) -> int:
     _step_figure(args.out)
     print(format_table(rows))
     if args.preset == "report":
-        from quadlab.experiments.report_maze import run
+        from quadlab.experiments.scripts.report_maze import run
 
         doc = run(args.out)
         for r in doc["hurdle"]:

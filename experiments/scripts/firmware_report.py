@@ -18,7 +18,7 @@ Each row gives the pieces and bytes of the file, each flight's time (s), exact f
 clearance (m), whether it stayed in the room, and the largest distance between the quadlab
 and RotorPy flights of the same onboard controller.
 
-    python -m quadlab.experiments.firmware_report MAP [MAP ...] [--json OUT] [--no-rotorpy]
+    python -m quadlab.experiments.scripts.firmware_report MAP [MAP ...] [--json OUT] [--no-rotorpy]
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ seed the flight-ready trajectory across a scenario set, or the error that says w
 none; the median flight time and the ratios to the point-mass limit and to the path's
 time-optimal bound.
 
-    python3 -m quadlab.experiments.generated_mazes [--seeds 50] [--setups report,rotorpy]
+    python3 -m quadlab.experiments.scripts.generated_mazes [--seeds 50] [--setups report,rotorpy]
         [--json FILE]
 
 ``--setups`` defaults to the lab's loops (``control.scenarios.default_setups``).
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--setups", default=None, help="default: the lab's loops")
     ap.add_argument("--json", default=None, metavar="FILE")
     args = ap.parse_args(argv)
-    from quadlab.experiments.cmd_plan import trackable_names
+    from quadlab.experiments.cli.plan import trackable_names
 
     setups = trackable_names(args.setups, True)
     rows = []

@@ -19,7 +19,7 @@ from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
-from quadlab.experiments.cmd_plan import (
+from quadlab.experiments.cli.plan import (
     add_planner_options,
     add_trajectory_options,
     trackable_names,

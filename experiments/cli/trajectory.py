@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from quadlab.experiments.cmd_plan import (
+from quadlab.experiments.cli.plan import (
     add_planner_options,
     add_trajectory_options,
     trajectory_from_args,
