@@ -42,7 +42,7 @@ from quadlab.control.scenarios import Certificate, ScenarioSpec, certify
 from quadlab.control.simulator import GOAL_TOLERANCE
 from quadlab.maps import World
 from quadlab.planners import NoPathError, PlanningError, PlanResult, plan
-from quadlab.planners.endpoints import hover_point
+from quadlab.planners.endpoints import hover_clearance, hover_point
 from quadlab.trajopt import SolverError, TrajoptError
 from quadlab.trajopt.corridor import grow_corridor, with_end_boxes
 from quadlab.trajopt.limits import DynamicLimits
@@ -276,16 +276,32 @@ def hover_goal(world: World, goal: object, margin: float, spec: ScenarioSpec) ->
     set's hovers (a loop without a position integral settles below or above its setpoint
     when the vehicle is heavier or weaker than it believes, ``control.hover``), the nearest
     point straight above or below it that has the room (margin + HOVER_ALLOWANCE on the
-    whole vertical range of the set's hovers) and keeps every hover within GOAL_TOLERANCE
-    of ``goal`` (``planners.endpoints.hover_point``). maze_2022_2's goal is 0.301 m above
-    a block: the report's controller with 5 % less thrust hovers 5.8 cm below its setpoint,
-    so it ends 1.2 cm higher."""
+    whole vertical range of the set's hovers, or the margin alone where no point has more)
+    and keeps every hover within GOAL_TOLERANCE of ``goal``
+    (``planners.endpoints.hover_point``). maze_2022_2's goal is 0.301 m above a block: the
+    report's controller with 5 % less thrust hovers 5.8 cm below its setpoint, so it ends
+    1.2 cm higher.
+
+    Raises:
+        NotFlightReadyError: no such point keeps even the margin (the set's hovers there
+            would come closer, whatever the trajectory: say how close).
+    """
     g = np.asarray(goal, dtype=float)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         return g  # the planner names the bad goal
     below, above = hover_range(spec.scenarios())
-    return hover_point(
-        world, g, margin + HOVER_ALLOWANCE, below, above, GOAL_TOLERANCE - max(below, above)
+    reach = GOAL_TOLERANCE - max(below, above)
+    for need in (margin + HOVER_ALLOWANCE, margin):
+        p = hover_point(world, g, need, below, above, reach)
+        if hover_clearance(world, p, below, above)[0] >= need:
+            return p
+    c = float(hover_clearance(world, g, below, above)[0])
+    raise NotFlightReadyError(
+        f"{world.name}: the goal {np.round(g, 3).tolist()} has no room for the scenarios' "
+        f"hovers: their loops settle up to {below * 100:.1f} cm below and {above * 100:.1f} cm "
+        "above their setpoint (a position loop without an integral, control.hover), and no "
+        f"end point within {max(reach, 0.0) * 100:.1f} cm of the goal keeps {margin:g} m over "
+        f"that range (at the goal: {c:.3f} m)"
     )
 
 

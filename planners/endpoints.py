@@ -70,6 +70,21 @@ def snap_to_grid(grid: OccupancyGrid, point: np.ndarray, name: str) -> np.ndarra
     )
 
 
+def hover_clearance(world: World, points: np.ndarray, below: float, above: float) -> np.ndarray:
+    """(N,) m: the exact least clearance (``segments_clearance``, which no thin wall slips
+    through) of the vertical segments from ``below`` m under to ``above`` m over each of
+    ``points`` (N, 3), where a hover there may settle; -inf where a segment leaves the
+    bounds."""
+    p = np.atleast_2d(np.asarray(points, dtype=float))
+    ez = np.array([0.0, 0.0, 1.0])
+    lo, hi = p - below * ez, p + above * ez
+    c = segments_clearance(lo, hi, world.obstacles)
+    inside = np.array(
+        [world.contains(a) and world.contains(b) for a, b in zip(lo, hi, strict=True)]
+    )
+    return np.where(inside, c, -np.inf)
+
+
 def hover_point(
     world: World,
     goal: np.ndarray,
@@ -80,22 +95,15 @@ def hover_point(
     step: float = 1e-3,
 ) -> np.ndarray:
     """(3,) the point nearest ``goal`` straight above or below it (within ``max_shift`` m)
-    where a vehicle that hovers anywhere from ``below`` m under to ``above`` m over it keeps
-    ``clearance`` m from every obstacle and stays inside the bounds: ``goal`` itself when it
-    has that room or no such point exists (a certificate then finds the hover too close).
-
-    The shifts d = 0, -step, +step, -2 step, ... (m) are tried nearest first, each hover
-    segment checked exactly (``segments_clearance``, which no thin wall slips through).
-    """
+    whose hover range (``hover_clearance``) keeps ``clearance`` m from every obstacle inside
+    the bounds: ``goal`` itself when it has that room or no such point exists. The shifts
+    d = 0, -step, +step, -2 step, ... (m) are tried nearest first."""
     g = np.asarray(goal, dtype=float)
     n = int(np.floor(max(max_shift, 0.0) / step + 1e-9))
     k = np.arange(-n, n + 1)
     d = k[np.argsort(np.abs(k), kind="stable")] * step  # 0, -step, +step, ...
     ez = np.array([0.0, 0.0, 1.0])
-    lo = g + (d[:, None] - below) * ez
-    hi = g + (d[:, None] + above) * ez
-    ok = segments_clearance(lo, hi, world.obstacles) >= clearance
-    ok &= np.array([world.contains(a) and world.contains(b) for a, b in zip(lo, hi, strict=True)])
+    ok = hover_clearance(world, g + d[:, None] * ez, below, above) >= clearance
     if ok[0] or not np.any(ok):
         return g
     return g + d[int(np.argmax(ok))] * ez

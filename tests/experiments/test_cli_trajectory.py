@@ -106,8 +106,8 @@ def test_a_goal_too_close_for_the_scenarios_exits_1_saying_why(tmp_path, capsys)
     # a goal 0.26 m above a block: the report controller's hover there sags 5.8 cm with 5 %
     # less thrust, and no end point within the goal tolerance leaves it the room (it would
     # have to rise 5.3 cm, and its hovers then reach 0.11 m above the goal): a well-formed
-    # request without a flight-ready answer exits 1 (as certify does) with one line naming
-    # the worst scenario and why the rounds stopped
+    # request without a flight-ready answer exits 1 (as certify does) before any round,
+    # with one line saying how close the hovers come
     world = {
         "bounds": {"extents": [0, 4, 0, 2, 0, 1.6]},
         "blocks": [{"extents": [2.9, 4, 0, 2, 0, 0.5]}],
@@ -120,7 +120,8 @@ def test_a_goal_too_close_for_the_scenarios_exits_1_saying_why(tmp_path, capsys)
     args += ["--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
     assert main(args) == 1
     err = capsys.readouterr().err.strip()
-    assert err.startswith("quadlab: not flight-ready: low_goal:") and "\n" not in err
-    assert "a tighter budget stopped helping; worst scenario report, 500 Hz, thrust -5.0%" in err
-    assert "hovering at the goal" in err
+    assert err.startswith("quadlab: not flight-ready: low_goal: the goal [3.6, 1.0, 0.76]")
+    assert "\n" not in err
+    assert "settle up to 5.8 cm below and 5.5 cm above their setpoint" in err
+    assert "within 4.2 cm of the goal keeps 0.25 m over that range (at the goal: 0.202 m)" in err
     assert not (tmp_path / "t.csv").exists()

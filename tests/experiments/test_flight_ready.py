@@ -172,6 +172,22 @@ def test_a_loop_that_cannot_settle_is_a_named_error():
         flight_ready_trajectory(w, 0.25, spec=spec, rounds=3)
 
 
+def test_a_goal_no_hover_fits_is_named_before_any_round(shared_map):
+    # maze_2022_2 at a 0.29 m margin: the hover 5.8 cm below the goal keeps 0.243 m, and no
+    # end point within the 4.2 cm the goal tolerance leaves has 0.29 m over the hover range
+    from quadlab.experiments.flight_ready import hover_goal
+
+    w = load_world(shared_map("maze_2022_2.json"))
+    spec = ScenarioSpec(setups=("report",))
+    with pytest.raises(NotFlightReadyError, match=r"no room for the scenarios' hovers.*0\.243 m"):
+        hover_goal(w, w.goal, 0.29, spec)
+    # the goal asked for has the room at 0.2 m, and the set without a modelled loop has no
+    # hover range
+    np.testing.assert_array_equal(hover_goal(w, w.goal, 0.2, spec), w.goal)
+    lee = ScenarioSpec(setups=("onboard:lee",), samples=0)
+    np.testing.assert_array_equal(hover_goal(w, w.goal, 0.25, lee), w.goal)
+
+
 def test_a_goal_without_room_for_the_hover_ends_just_above_it(shared_map):
     # maze_2022_2's goal is 0.301 m above a block, and the report controller (PD) hovers
     # 5.77 cm below its setpoint with 5 % less thrust (control.hover): the trajectory ends

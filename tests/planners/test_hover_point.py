@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from quadlab.maps import world_from_dict
 from quadlab.maps.clearance import segments_clearance
-from quadlab.planners.endpoints import hover_point
+from quadlab.planners.endpoints import hover_clearance, hover_point
 
 BELOW, ABOVE = 0.0577, 0.0522  # the report controller's hover range at +-5 % (control.hover)
 NEED = 0.255  # margin 0.25 + 5 mm
@@ -67,3 +67,20 @@ def test_no_shift_allowed_is_the_goal():
     g = np.array([2.0, 1.0, 0.801])
     np.testing.assert_array_equal(hover_point(w, g, NEED, BELOW, ABOVE, -0.01), g)
     assert _segment_clearance(w, hover_point(w, g, NEED, BELOW, ABOVE, 0.0)) < NEED
+
+
+def test_the_hover_range_is_checked_as_a_segment_through_thin_walls():
+    # a 2 cm plate between the hover's lowest and highest points: both ends are clear of
+    # it, the segment is not
+    w = _world(blocks=((0.0, 4.0, 0.0, 2.0, 0.99, 1.01),))
+    p = np.array([2.0, 1.0, 1.04])
+    ends = np.array([p - BELOW * EZ, p + ABOVE * EZ])
+    assert np.all(w.clearance(ends) > 0.0)
+    assert hover_clearance(w, p, BELOW, ABOVE)[0] <= 0.0
+    # beside the room's ceiling: the range leaves the bounds
+    assert hover_clearance(_world(top=1.05, blocks=()), p, BELOW, ABOVE)[0] == -np.inf
+    np.testing.assert_allclose(
+        hover_clearance(_world(), np.array([[2.0, 1.0, 1.0], [2.0, 1.0, 0.9]]), BELOW, ABOVE),
+        [1.0 - BELOW - 0.5, 0.9 - BELOW - 0.5],
+        atol=1e-12,
+    )
