@@ -24,6 +24,28 @@ EPS = 1e-12
 
 
 @njit(cache=True)
+def _map_into(P, X, scale, out):
+    """out = scale * P @ X for P (rows, 8), X (8, 3) (loops: no temporaries)."""
+    for r in range(P.shape[0]):
+        for k in range(3):
+            acc = 0.0
+            for n in range(P.shape[1]):
+                acc += P[r, n] * X[n, k]
+            out[r, k] = scale * acc
+
+
+@njit(cache=True)
+def _map_back(P, G, scale, out):
+    """out += scale * P^T @ G for P (rows, 8), G (rows, 3) (loops: no temporaries)."""
+    for n in range(P.shape[1]):
+        for k in range(3):
+            acc = 0.0
+            for r in range(P.shape[0]):
+                acc += P[r, n] * G[r, k]
+            out[n, k] += scale * acc
+
+
+@njit(cache=True)
 def _pnorm(X, p):
     """(sum_r |X_r|^(2p))^(1/p) over the rows of X (rows, 3): a smooth upper bound of the
     largest |X_r|^2."""
@@ -79,10 +101,10 @@ def corridor_penalty(
         for n in range(8):
             for k in range(3):
                 Q[i, n, k] = c[8 * i + n, k] * Ti**n
-        B[i] = P0 @ Q[i]
-        V[i] = (P1 @ Q[i]) / Ti
-        A[i] = (P2 @ Q[i]) / Ti**2
-        J[i] = (P3 @ Q[i]) / Ti**3
+        _map_into(P0, Q[i], 1.0, B[i])
+        _map_into(P1, Q[i], 1.0 / Ti, V[i])
+        _map_into(P2, Q[i], 1.0 / Ti**2, A[i])
+        _map_into(P3, Q[i], 1.0 / Ti**3, J[i])
         jn[i] = _pnorm(J[i], p)
         an[i] = _pnorm(A[i], p)
     jb = np.empty(S)
@@ -107,11 +129,13 @@ def corridor_penalty(
     gJ = np.zeros((S, n3, 3))
     gT = np.zeros(S)
     ge = np.zeros(S)
+    gB = np.empty((n0, 3))
+    gV = np.empty((n1, 3))
     for i in range(S):
         Ti = T[i]
         f += Ti
         gT[i] += 1.0
-        gB = np.zeros((n0, 3))
+        gB[:] = 0.0
         for r in range(n0):
             for k in range(3):
                 v = (lo[i, r, k] + kept[i, r] * e[i] - B[i, r, k]) / BOX_SCALE
@@ -126,7 +150,7 @@ def corridor_penalty(
                     d = w3 * v * v / BOX_SCALE
                     gB[r, k] += d
                     ge[i] += d * kept[i, r]
-        gV = np.zeros((n1, 3))
+        gV[:] = 0.0
         pen = _ball(V[i], vmax, w3, gV, pen)  # speed
         for r in range(n2):
             ax, ay, fz = A[i, r, 0], A[i, r, 1], A[i, r, 2] + g
@@ -150,7 +174,8 @@ def corridor_penalty(
                 pen += v**3
                 gA[i, r, 2] -= w3 * v * v / g
         pen = _ball(J[i], jmax, w3, gJ[i], pen)  # jerk for the body rate
-        gQ[i] += P0.T @ gB + (P1.T @ gV) / Ti
+        _map_back(P0, gB, 1.0, gQ[i])
+        _map_back(P1, gV, 1.0 / Ti, gQ[i])
         for r in range(n1):
             for k in range(3):
                 gT[i] -= gV[r, k] * V[i, r, k] / Ti
@@ -180,7 +205,8 @@ def corridor_penalty(
     gc = np.zeros((8 * S, 3))
     for i in range(S):
         Ti = T[i]
-        gQ[i] += (P2.T @ gA[i]) / Ti**2 + (P3.T @ gJ[i]) / Ti**3
+        _map_back(P2, gA[i], 1.0 / Ti**2, gQ[i])
+        _map_back(P3, gJ[i], 1.0 / Ti**3, gQ[i])
         for r in range(n2):
             for k in range(3):
                 gT[i] -= 2 * gA[i, r, k] * A[i, r, k] / Ti

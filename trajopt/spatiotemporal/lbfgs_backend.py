@@ -6,7 +6,8 @@ gives the objective and its exact gradient in the coefficients (reverse mode by 
 against casadi's automatic derivative), and MINCO's adjoint (``minco.MincoSystem.adjoint``,
 one banded LU shared with the forward solve) carries it to the joins and durations; the
 durations are T = e^tau, so L-BFGS-B steps in relative time. About 0.1 ms per evaluation
-(casadi's SX function and scipy's banded solves took 0.55 ms).
+on 19 pieces (the penalty 45 us, MINCO's factor, solve and adjoint 50 us; casadi's SX
+function and scipy's banded solves took 0.55 ms).
 
 The penalised objective, over pieces i with normalised coefficients q_i (Bernstein
 coefficients of the k-th derivative P_k q_i / T_i^k, on each of ``SUBDIVISIONS`` halves):
@@ -177,7 +178,7 @@ def solve_corridor(
     *,
     joins: np.ndarray | None = None,
     durations: np.ndarray | None = None,
-    max_iterations: int = 2000,
+    max_iterations: int = 4000,
 ) -> CorridorSolution:
     """Solve ``problem`` (see the module's docstring).
 
@@ -189,10 +190,13 @@ def solve_corridor(
             for 1.5x trapezoidal times.
         max_iterations: L-BFGS-B iterations per penalty weight (over its restarts); a
             weight's round also ends after STALL_ITERATIONS that gained less than
-            STALL_GAIN, so only maps still gaining reach the cap (maze_2022_3, 19
-            pieces: 2.916 s at 2000 in 1.5 s, 2.864 s at 4000 in 2.2 s, 2.765 s at 8000
-            in 4 s; but test_maze's third round also takes 3361 iterations at 4000 instead
-            of 2992 for the same 3.905 s, 0.3 s of its 2 s target).
+            STALL_GAIN, so only maps still gaining reach the cap. The cap bounds the
+            time: maze_2022_3 (19 pieces) solves to 2.918 s in 1.2-1.3 s at 4000 and to
+            2.962 s in 0.9 s at 2000; maps of up to 9 pieces (the 50 generated mazes, the
+            lab legs) stop before 2000 and solve alike at both. Where the stall stop
+            ends the rounds, a rounding change moves L-BFGS-B's path and the result by up
+            to 1.5 % (maze_2022_3: 2.916 s with numpy's small products in the kernel,
+            2.962 s with its loops, at 2000).
 
     Raises:
         SolverError: L-BFGS-B failed, or the result breaks a constraint (which one, where).
