@@ -6,8 +6,9 @@ drone will use (fly), fly it across the scenario set of model errors, rates, lat
 and noise to see whether it is flight-ready (certify), compare every planner and trajectory kind on many maps (compare,
 sweep), and export what the lab uploads with a record of how it was made (export).
 
-Exit codes: 0 success; 1 a well-formed request without a solution (e.g. no path);
-2 bad input (one line on stderr naming the file, field or value).
+Exit codes: 0 success; 1 a well-formed request without a solution (e.g. no path, a
+failed flight, an optimiser that did not converge); 2 bad input (one line on stderr naming
+the file, field or value).
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="quadlab",
         description=__doc__.split("\n\nExit codes")[0],
         epilog="Exit codes: 0 success; 1 a well-formed request without a solution (no path, "
-        "a failed flight); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
+        "a failed flight, an optimiser that did not converge); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in (maps, plan, trajectory, fly, certify, compare, export, sweep):
@@ -71,12 +72,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except QuadlabError as exc:
         from quadlab.experiments.flight_ready import NotFlightReadyError
         from quadlab.planners import NoPathError
+        from quadlab.trajopt import SolverError
 
         if isinstance(exc, NoPathError):  # a well-formed request without a solution
             print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
             return 1
         if isinstance(exc, NotFlightReadyError):  # likewise (as certify's exit 1)
             print(f"quadlab: not flight-ready: {exc}".splitlines()[0], file=sys.stderr)
+            return 1
+        if isinstance(exc, SolverError):  # a well-formed request the optimiser failed on
+            print(f"quadlab: solver failed: {exc}".splitlines()[0], file=sys.stderr)
             return 1
         print(f"quadlab: error: {exc}".splitlines()[0], file=sys.stderr)
         return 2

@@ -125,3 +125,25 @@ def test_a_goal_too_close_for_the_scenarios_exits_1_saying_why(tmp_path, capsys)
     assert "settle up to 5.8 cm below and 5.5 cm above their setpoint" in err
     assert "within 4.2 cm of the goal keeps 0.25 m over that range (at the goal: 0.202 m)" in err
     assert not (tmp_path / "t.csv").exists()
+
+
+def test_an_optimiser_that_does_not_converge_exits_1_in_one_line(tmp_path, capsys, monkeypatch):
+    # a SolverError is no bad input: a well-formed request without an answer (exit 1), said
+    # in one line, and nothing written
+    import quadlab.experiments.pipeline as pipeline
+    from quadlab.trajopt import SolverError
+
+    def fail(*args, **kwargs):
+        raise SolverError(
+            "the corridor problem did not converge: piece 3 breaks the thrust bound\nmore"
+        )
+
+    monkeypatch.setattr(pipeline, "make_trajectory", fail)
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    assert main([*args, "--csv", str(tmp_path / "t.csv")]) == 1
+    err = capsys.readouterr().err
+    assert (
+        err
+        == "quadlab: solver failed: the corridor problem did not converge: piece 3 breaks the thrust bound\n"
+    )
+    assert not (tmp_path / "t.csv").exists()
