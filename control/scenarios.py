@@ -115,6 +115,16 @@ def default_setups() -> tuple[str, ...]:
     return ("report", *lab_loops())
 
 
+def parse_setups(text: str | None) -> tuple[str, ...]:
+    """Setups from a comma-separated list of ``FlightSetup`` names (as ``--trackable-by``
+    and ``--setups`` take them): ``default_setups()`` for None, none for 'none'."""
+    if text is None:
+        return default_setups()
+    if text.strip().lower() == "none":
+        return ()
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
 @dataclass(frozen=True)
 class ScenarioSpec:
     """Ranges of the scenario set.

@@ -16,8 +16,7 @@ import argparse
 import statistics
 import time
 
-from quadlab.control.scenarios import ScenarioSpec
-from quadlab.experiments.cli.plan import trackable_names
+from quadlab.control.scenarios import ScenarioSpec, parse_setups
 from quadlab.experiments.flight_ready import NotFlightReadyError, flight_ready_trajectory
 from quadlab.experiments.pipeline import make_trajectory
 from quadlab.maps import load_world
@@ -31,7 +30,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--setups", default="report")
     args = ap.parse_args(argv)
-    spec = ScenarioSpec(setups=trackable_names(args.setups, True))
+    spec = ScenarioSpec(setups=parse_setups(args.setups))
     for m in args.maps or DEFAULT_MAPS:
         world = load_world(m)
         opt, cert, peer = [], [], []

@@ -51,13 +51,11 @@ def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
     the lab flies (``control.scenarios.default_setups``: quadlab's controller in the direct
     loop, and the firmware's LAB_LOOPS when cffirmware is installed; the trajectories the
     lab flies are certified by flying them); none for 'none'."""
-    if option is None:
-        from quadlab.control.scenarios import default_setups
+    from quadlab.control.scenarios import parse_setups
 
-        return default_setups() if optimize_time else ()
-    if option.strip().lower() == "none":
+    if option is None and not optimize_time:
         return ()
-    return tuple(n.strip() for n in option.split(",") if n.strip())
+    return parse_setups(option)
 
 
 def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:

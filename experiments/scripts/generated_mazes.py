@@ -82,9 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--setups", default=None, help="default: the lab's loops")
     ap.add_argument("--json", default=None, metavar="FILE")
     args = ap.parse_args(argv)
-    from quadlab.experiments.cli.plan import trackable_names
+    from quadlab.control.scenarios import parse_setups
 
-    setups = trackable_names(args.setups, True)
+    setups = parse_setups(args.setups)
     rows = []
     for seed in range(args.first, args.first + args.seeds):
         r = maze_row(seed, setups)

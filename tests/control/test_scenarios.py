@@ -162,3 +162,11 @@ def test_shortfalls_are_found_where_the_flight_missed_and_on_its_piece():
     assert Certificate(0.25, [good, left], world).worst_slack() == pytest.approx(-0.1)
     with pytest.raises(ControlError, match="no world"):
         Certificate(0.25, [left]).worst_slack()
+
+
+def test_setup_lists_parse_as_the_command_line_takes_them():
+    from quadlab.control.scenarios import default_setups, parse_setups
+
+    assert parse_setups(None) == default_setups()
+    assert parse_setups(" None ") == ()
+    assert parse_setups("report, onboard:mellinger,,") == ("report", "onboard:mellinger")
