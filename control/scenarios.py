@@ -418,13 +418,30 @@ def certify(
     *,
     model: VehicleParams = CRAZYFLIE,
     processes: int = 2,
+    goal: np.ndarray | None = None,
 ) -> Certificate:
     """Fly ``trajectory`` in every scenario of ``spec`` (default ``ScenarioSpec()``) in
-    ``processes`` worker processes; returns the Certificate."""
+    ``processes`` worker processes; returns the Certificate. A flight reaches the goal when
+    it settles within GOAL_TOLERANCE of the trajectory's end and, where ``goal`` (3,) m is
+    given (the goal asked for, when the trajectory ends beside it), ends within
+    GOAL_TOLERANCE of that too."""
+    from quadlab.control.simulator import GOAL_TOLERANCE
+
     if not (np.isfinite(margin) and margin >= 0):
         raise ControlError(f"margin must be >= 0 m, got {margin}")
+    g = None if goal is None else np.asarray(goal, dtype=float)
+    if g is not None and (g.shape != (3,) or not np.all(np.isfinite(g))):
+        raise ControlError(f"goal must be 3 finite numbers (m), got {np.asarray(goal).tolist()}")
     scen = (spec or ScenarioSpec()).scenarios()
     logs = simulate_batch([s.job(trajectory, world, model) for s in scen], processes=processes)
+
+    def reached(log: Any) -> bool:
+        if g is None or not len(log.positions):
+            return bool(log.reached_goal)
+        return bool(log.reached_goal) and bool(
+            np.linalg.norm(log.positions[-1] - g) <= GOAL_TOLERANCE
+        )
+
     results = [
         ScenarioResult(
             s,
@@ -432,7 +449,7 @@ def certify(
             log.flight_time,
             log.min_clearance,
             bool(np.all(world.contains(log.positions))),
-            log.reached_goal,
+            reached(log),
             log.t,
             log.positions,
         )

@@ -204,9 +204,9 @@ def flight_ready_trajectory(
     spec = spec or ScenarioSpec()
     lim = limits or loop_limits(spec.setups)
     t0 = time.perf_counter()
-    goal = plan_options.get("goal", world.goal)
-    if goal is not None:
-        plan_options = {**plan_options, "goal": hover_goal(world, goal, margin, spec)}
+    asked = plan_options.get("goal", world.goal)  # every flight must end by it
+    if asked is not None:
+        plan_options = {**plan_options, "goal": hover_goal(world, asked, margin, spec)}
     p, joins, boxes = corridor_for(world, margin, method, **plan_options)
     start, goal = p.path[0], p.path[-1]  # the planner's exact endpoints
     bud = budget or budget_for(spec.setups[:1])
@@ -222,7 +222,7 @@ def flight_ready_trajectory(
             _problem(world, boxes, start, goal, lim, b), joins=joins, durations=durations
         )
         t2 = time.perf_counter()
-        cert = certify(sol.trajectory, world, spec, margin, processes=processes)
+        cert = certify(sol.trajectory, world, spec, margin, processes=processes, goal=asked)
         t3 = time.perf_counter()
         measured = _round_shortfall(world, cert, sol.trajectory, margin)
         history.append(

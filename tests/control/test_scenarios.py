@@ -101,7 +101,23 @@ def test_certify_refuses_a_bad_margin():
     w = load_world("empty_room")
     with pytest.raises(ControlError, match="margin"):
         certify(make_trajectory(w).trajectory, w, ScenarioSpec(samples=0), margin=-1.0)
+    with pytest.raises(ControlError, match="goal must be 3 finite numbers"):
+        certify(make_trajectory(w).trajectory, w, ScenarioSpec(samples=0), goal=[0.0, np.nan])
     assert np.isfinite(ScenarioSpec().max_latency)
+
+
+def test_a_flight_that_ends_away_from_the_goal_asked_for_does_not_reach_it():
+    # the trajectory's end is reached; a goal asked for 0.3 m above it is not, and one
+    # 0.05 m beside it is (GOAL_TOLERANCE 0.1 m from the flights' last positions, which
+    # sag or rise up to 5.8 cm with the set's mass and thrust errors)
+    w = load_world("empty_room")
+    traj = make_trajectory(w).trajectory
+    end = np.asarray(traj.evaluate(traj.duration))[:3]
+    spec = ScenarioSpec(setups=("report",), samples=0)
+    assert certify(traj, w, spec, processes=1).flight_ready
+    far = certify(traj, w, spec, processes=1, goal=end + np.array([0.0, 0.0, 0.3]))
+    assert not far.flight_ready and not any(r.reached_goal for r in far.results)
+    assert certify(traj, w, spec, processes=1, goal=end + np.array([0.0, 0.05, 0.0])).flight_ready
 
 
 def test_shortfalls_are_found_where_the_flight_missed_and_on_its_piece():
