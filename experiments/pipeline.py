@@ -238,7 +238,6 @@ def flight_ready_result(
     problem = PointMassProblem(
         fr.boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), limits.thrust_accel
     )
-    joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
     try:  # a figure to report against: its failure is recorded, not raised
         try:
             pm = solve_point_mass(problem, start_from=traj)
@@ -246,6 +245,7 @@ def flight_ready_result(
             # IPOPT's restoration phase can call the problem infeasible from one start
             # (generated maze 5 from its trajectory); its joins at bang-bang times are the
             # other start (1.446 s there)
+            joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
             pm = solve_point_mass(problem, joins=joins)
         options.update(
             point_mass_limit=pm.duration, duration_over_point_mass=traj.duration / pm.duration

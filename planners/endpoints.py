@@ -79,10 +79,7 @@ def hover_clearance(world: World, points: np.ndarray, below: float, above: float
     ez = np.array([0.0, 0.0, 1.0])
     lo, hi = p - below * ez, p + above * ez
     c = segments_clearance(lo, hi, world.obstacles)
-    inside = np.array(
-        [world.contains(a) and world.contains(b) for a, b in zip(lo, hi, strict=True)]
-    )
-    return np.where(inside, c, -np.inf)
+    return np.where(world.contains(lo) & world.contains(hi), c, -np.inf)
 
 
 def hover_point(
