@@ -19,7 +19,12 @@ again from the last joins. A step asks a short piece for its whole shortfall alt
 the slower flight then errs less, so the first round that passes after a tightened one can
 keep centimetres to spare; up to ``refinements`` more rounds then loosen the budget back
 towards the last one that failed (regula falsi on the worst flight's slack, ``_refined``)
-and the fastest certified round is returned. After
+and the fastest certified round is returned. A flight-ready round whose nominal flight
+(the set's first loop, as ``quadlab fly`` flies it) is still farther than GOAL_TOLERANCE
+from the trajectory's end after the end, and so is timed by its late settling, is solved
+again with its arrival slowed (the arrival rule, ``arrival_floor``; at most
+ARRIVAL_ROUNDS times) and certified again; when such a round cannot be solved or
+certified, the last flight-ready one is returned. After
 at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
 stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
 scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
@@ -38,7 +43,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from quadlab.control.budgets import budget_for
 from quadlab.control.hover import hover_range
-from quadlab.control.scenarios import Certificate, ScenarioSpec, certify
+from quadlab.control.scenarios import Certificate, ScenarioResult, ScenarioSpec, certify
 from quadlab.control.simulator import GOAL_TOLERANCE
 from quadlab.maps import World
 from quadlab.planners import NoPathError, PlanningError, PlanResult, plan
@@ -52,6 +57,7 @@ from quadlab.trajopt.spatiotemporal import (
     TrackingBudget,
     solve_corridor,
 )
+from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 TIGHTEN_STEP = 0.01
 """m added beyond a piece's measured shortfall when its budget is tightened."""
@@ -89,6 +95,7 @@ class Round:
     certification_time: float
     failing: int = 0
     worst_shortfall: float = float("-inf")
+    drift: float = float("nan")
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +134,9 @@ class FlightReady:
             "certification_time": self.certification_time,
             "pieces": len(self.boxes),
             "goal": self.plan.path[-1].tolist(),
+            # (the certificate's first flight is the nominal one of the set's first loop,
+            # ScenarioSpec.scenarios)
+            "arrival_drift": arrival_drift(self.certificate.results[0], self.solution.trajectory),
             "max_budget": float(self.solution.budget.max()),
             "max_tilt": self.limits.max_tilt,
         }
@@ -214,12 +224,14 @@ def flight_ready_trajectory(
     corridor_time = time.perf_counter() - t0
     durations = None
     failed: tuple[TrackingBudget, Certificate] | None = None  # the last failing round
+    floors = np.zeros(len(boxes))  # s: the pieces' least durations (the arrival rule)
+    arrivals: list[np.ndarray] = []
 
     def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
         nonlocal corridor_time
         t1 = time.perf_counter()
         sol = solve_corridor(
-            _problem(world, boxes, start, goal, lim, b), joins=joins, durations=durations
+            _problem(world, boxes, start, goal, lim, b, floors), joins=joins, durations=durations
         )
         t2 = time.perf_counter()
         cert = certify(sol.trajectory, world, spec, margin, processes=processes, goal=asked)
@@ -234,34 +246,61 @@ def flight_ready_trajectory(
                 t3 - t2,
                 sum(not r.keeps(margin) for r in cert.results),
                 float(np.max(measured[0], initial=-np.inf)),
+                _nominal_drift(cert, sol.trajectory, spec),
             )
         )
         corridor_time = 0.0
         return sol, cert, measured
 
+    ready: FlightReady | None = None  # the last flight-ready round whose arrival strayed
     for _ in range(rounds):
-        sol, cert, (shortfall, need, lost_control) = one_round(bud)
+        try:
+            sol, cert, (shortfall, need, lost_control) = one_round(bud)
+        except (NotFlightReadyError, SolverError):
+            if ready is None:
+                raise
+            return ready  # (a slower arrival that could not be solved or certified)
         if cert.flight_ready:
             best = FlightReady(p, boxes, sol, cert, bud, lim, history)
-            if failed is None:
-                return best
-            return _refined(best, failed, refinements, margin, one_round)
-        # stalled: two rounds in a row with neither fewer failing scenarios nor a worst
-        # miss (of the margin or the room) 1 mm smaller
-        if len(history) > 2 and not any(
-            history[k].failing < history[k - 1].failing
-            or history[k].worst_shortfall <= history[k - 1].worst_shortfall - 1e-3
-            for k in (-1, -2)
-        ):
-            raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
-        if lost_control:
-            lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
-        if np.any(shortfall >= 0):
-            failed = (bud, cert)
-            bud = _tightened(bud, shortfall, sol.budget, need)
+            more = arrival_floor(sol, cert, spec) if len(arrivals) < ARRIVAL_ROUNDS else None
+            if more is None:
+                return (
+                    best
+                    if failed is None
+                    else _refined(best, failed, refinements, margin, one_round)
+                )
+            ready = best
+            arrivals.append(more)
+            floors = np.maximum(floors, more)
+        else:
+            # stalled: three failing rounds in a row, the last two bringing neither fewer
+            # failing scenarios nor a worst miss (of the margin or the room) 1 mm smaller
+            if (
+                len(history) > 2
+                and not any(h.flight_ready for h in history[-3:])
+                and not any(
+                    history[k].failing < history[k - 1].failing
+                    or history[k].worst_shortfall <= history[k - 1].worst_shortfall - 1e-3
+                    for k in (-1, -2)
+                )
+            ):
+                if ready is not None:
+                    return ready
+                raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
+            if lost_control:
+                lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
+            more = arrival_floor(sol, cert, spec) if len(arrivals) < ARRIVAL_ROUNDS else None
+            if more is not None:  # (the arrival is slowed while the budget is tightened)
+                arrivals.append(more)
+                floors = np.maximum(floors, more)
+            if np.any(shortfall >= 0):
+                failed = (bud, cert)
+                bud = _tightened(bud, shortfall, sol.budget, need)
         traj = sol.trajectory
         joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
         durations = sol.durations
+    if ready is not None:
+        return ready
     w = cert.worst
     raise NotFlightReadyError(
         f"{world.name}: not flight-ready after {rounds} rounds; worst scenario {w.scenario.label} "
@@ -303,6 +342,68 @@ def hover_goal(world: World, goal: object, margin: float, spec: ScenarioSpec) ->
         f"end point within {max(reach, 0.0) * 100:.1f} cm of the goal keeps {margin:g} m over "
         f"that range (at the goal: {c:.3f} m)"
     )
+
+
+ARRIVAL_DRIFT = 0.07
+"""m the arrival rule (``arrival_floor``) aims the nominal flight's drift after the
+trajectory's end at: 3 cm inside GOAL_TOLERANCE."""
+ARRIVAL_EXPONENT = 3.0
+"""The drift taken as proportional to the arrival's durations to the power
+-ARRIVAL_EXPONENT (a time scaling by f divides the jerk the loop lags by f^3; slowing the
+last piece alone, test_maze and maze_2022_3 drifted as its duration to the -3 to -5: the
+least steep of those asks the most of a step)."""
+ARRIVAL_DECAY = 2.7
+"""1/s: the rate at which the report controller's position error forgets the reference
+(kd / 2 of its position loop, ``control.gains.report_gains``; the error at the
+trajectory's end weighs what the reference did s seconds before by about
+exp(-ARRIVAL_DECAY s))."""
+ARRIVAL_ROUNDS = 2
+"""Most rounds spent slowing the arrival."""
+
+
+def arrival_drift(result: ScenarioResult, trajectory: PiecewisePolynomial) -> float:
+    """m: the farthest ``result``'s flight strays from ``trajectory``'s end once the
+    trajectory has ended (0 if it was not flown that long)."""
+    end = np.asarray(trajectory.evaluate(trajectory.duration))[:3]
+    after = result.positions[result.t >= trajectory.duration]
+    return float(np.max(np.linalg.norm(after - end, axis=1), initial=0.0))
+
+
+def arrival_floor(
+    solution: CorridorSolution, certificate: Certificate, spec: ScenarioSpec
+) -> np.ndarray | None:
+    """The arrival rule: (S,) s least durations that slow the arrival, or None when the
+    nominal flight of ``spec``'s first loop (the flight ``quadlab fly`` makes) stays within
+    GOAL_TOLERANCE of the trajectory's end once the trajectory has ended.
+
+    A loop that lags its reference is still off it when the reference comes to rest, and
+    the flight time counts until the flight stays within GOAL_TOLERANCE of the goal: a
+    flight that is still (or again) farther than that after the end is counted until it
+    settles. test_maze's nominal flight strays 0.119 m and flies 4.11 s for a 3.91 s
+    trajectory; the arrival slowed by this rule strays 0.053 m and flies 3.83 s for
+    4.10 s. With the drift d taken as the arrival's durations to the power
+    -ARRIVAL_EXPONENT, each piece ending s before the end is asked for
+    (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times its duration, w = exp(-ARRIVAL_DECAY s)
+    its weight in the error at the end; every piece keeps at least the duration it had, so
+    the optimiser cannot take the time back from the pieces before. Where the drift is
+    below the tolerance the rule does not act: there it decides nothing, and slowing the
+    arrival there shrank it little (maze_2022_1: 0.084 m to 0.079 m for 0.1 s more)."""
+    traj = solution.trajectory
+    d = _nominal_drift(certificate, traj, spec)
+    if not d > GOAL_TOLERANCE:  # (nan: the set has no nominal flight)
+        return None
+    weight = np.exp(-ARRIVAL_DECAY * (traj.duration - traj.breaks[1:]))
+    return solution.durations * (d / ARRIVAL_DRIFT) ** (weight / ARRIVAL_EXPONENT)
+
+
+def _nominal_drift(
+    certificate: Certificate, trajectory: PiecewisePolynomial, spec: ScenarioSpec
+) -> float:
+    """m: ``arrival_drift`` of the nominal flight of ``spec``'s first loop (nan if the
+    certificate has none)."""
+    nominal = spec.scenarios()[0]
+    r = next((r for r in certificate.results if r.scenario == nominal), None)
+    return float("nan") if r is None else arrival_drift(r, trajectory)
 
 
 REFINE_SLACK = 0.03
@@ -473,11 +574,13 @@ def _problem(
     goal: np.ndarray,
     limits: DynamicLimits,
     budget: TrackingBudget,
+    floors: np.ndarray | None = None,
 ) -> CorridorProblem:
     """The round's CorridorProblem; NotFlightReadyError when a tightened budget no longer
     fits its corridor (the problem's own check says where)."""
     try:
-        return CorridorProblem(boxes, start, goal, limits, budget)
+        least = () if floors is None or not np.any(floors > 0) else tuple(floors)
+        return CorridorProblem(boxes, start, goal, limits, budget, min_durations=least)
     except TrajoptError as exc:
         if not (budget.extra or budget.scale):
             raise

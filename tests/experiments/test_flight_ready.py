@@ -9,12 +9,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from quadlab.control.budgets import CALIBRATED, budget_for
 from quadlab.control.errors import ControlError
-from quadlab.control.scenarios import ScenarioSpec
+from quadlab.control.scenarios import Certificate, ScenarioResult, ScenarioSpec
+from quadlab.control.simulator import GOAL_TOLERANCE
 from quadlab.experiments.flight_ready import (
+    ARRIVAL_DECAY,
+    ARRIVAL_DRIFT,
+    ARRIVAL_EXPONENT,
     TIGHTEN_STEP,
     NotFlightReadyError,
     _problem,
     _tightened,
+    arrival_drift,
+    arrival_floor,
     corridor_for,
     flight_ready_trajectory,
 )
@@ -23,7 +29,8 @@ from quadlab.maps import load_world
 from quadlab.trajopt import TrajoptError
 from quadlab.trajopt.corridor import is_free, with_end_boxes
 from quadlab.trajopt.limits import DynamicLimits
-from quadlab.trajopt.spatiotemporal import TrackingBudget
+from quadlab.trajopt.spatiotemporal import CorridorSolution, TrackingBudget
+from quadlab.trajopt.trajectory import PiecewisePolynomial
 from quadlab.trajopt.verify import verify_trajectory
 
 
@@ -108,6 +115,46 @@ def test_tightening_asks_the_arrival_that_left_the_room_for_its_room_too():
     np.testing.assert_allclose(out.scale, [f1, f2, f2])
 
 
+def _resting(durations: list[float], end: list[float]) -> CorridorSolution:
+    """A solution whose pieces rest at ``end`` (only its timing matters here)."""
+    T = np.asarray(durations)
+    coeffs = np.zeros((len(T), 8, 4))
+    coeffs[:, 0, :3] = end
+    traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(T)]), coeffs)
+    z = np.zeros(len(T))
+    return CorridorSolution(traj, T, z, z, z, 0.0, 0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("drift", "slowed"), [(0.14, True), (GOAL_TOLERANCE + 1e-3, True), (0.095, False)]
+)
+def test_the_arrival_rule_slows_only_an_arrival_that_settles_outside_the_tolerance(drift, slowed):
+    # the nominal flight strays `drift` from the end 0.2 s after it: beyond the goal
+    # tolerance every piece is asked for (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times
+    # its duration, w = exp(-ARRIVAL_DECAY x the time from its end to the trajectory's);
+    # within it, and for a set whose nominal flight is missing, nothing
+    spec = ScenarioSpec(setups=("report",))
+    end = [1.0, 2.0, 1.2]
+    sol = _resting([0.6, 0.3, 0.4], end)
+    t = np.linspace(0.0, 2.5, 251)
+    pos = np.tile(end, (len(t), 1))
+    pos[np.argmin(np.abs(t - 1.5)), 0] += drift
+    nominal = ScenarioResult(spec.scenarios()[0], "completed", 1.0, 1.0, True, True, t, pos)
+    assert arrival_drift(nominal, sol.trajectory) == pytest.approx(drift, abs=1e-12)
+    other = ScenarioResult(spec.scenarios()[1], "completed", 1.0, 1.0, True, True, t, pos)
+    got = arrival_floor(sol, Certificate(0.25, [nominal, other]), spec)
+    if not slowed:
+        assert got is None
+        return
+    before_end = np.array([0.7, 0.4, 0.0])
+    w = np.exp(-ARRIVAL_DECAY * before_end)
+    np.testing.assert_allclose(
+        got, sol.durations * (drift / ARRIVAL_DRIFT) ** (w / ARRIVAL_EXPONENT), rtol=1e-12
+    )
+    assert np.all(got >= sol.durations)
+    assert arrival_floor(sol, Certificate(0.25, [other]), spec) is None
+
+
 def test_a_tightened_budget_that_no_longer_fits_its_box_is_named():
     w = load_world("lab_maze_1")
     boxes = np.array([[0, 1, 0, 1, 0, 1], [0.5, 2, 0, 0.3, 0, 1.0]])
@@ -136,6 +183,16 @@ def test_lab_maze_1_is_flight_ready_across_the_report_controllers_scenarios():
     assert traj.duration <= 2 * 1.94
     assert r.rounds and r.rounds[-1].flight_ready
     assert r.summary()["flight_ready"] is True
+    # the arrival rule: the first round's nominal flight strays 0.150 m after the end and
+    # is timed by its settling, 1.80 s for a 1.55 s trajectory; its arrival slowed, it
+    # stays within the goal tolerance after the end, so it is there before the reference
+    # ends (measured: 0.077 m, 1.50 s for 1.71 s)
+    assert r.rounds[0].drift > GOAL_TOLERANCE and r.rounds[0].flight_ready
+    nominal = r.certificate.results[0]
+    assert nominal.scenario == spec.scenarios()[0]
+    assert r.summary()["arrival_drift"] == arrival_drift(nominal, traj) <= GOAL_TOLERANCE
+    assert nominal.flight_time <= traj.duration
+    assert nominal.flight_time <= 1.60
 
 
 def test_a_passing_round_with_centimetres_to_spare_is_refined_towards_the_failing_one():
@@ -215,6 +272,31 @@ def test_a_goal_without_room_for_the_hover_ends_just_above_it(shared_map):
     log = fly(traj, w)
     assert log.flight_time <= 1.44
     assert time_at_goal(log.t, log.positions, np.asarray(w.goal)) <= 1.45
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "target"), [("test_maze", 4.40), ("maze_2022_1", 2.29), ("maze_2022_3", 2.65)]
+)
+def test_the_issues_flown_time_targets_are_met(shared_map, name, target):
+    # the issue's targets for quadlab's controller in the direct loop (maze_2022_2's is
+    # above, with its hover): the trajectory certified across the report controller's
+    # scenarios, flown nominally as ``quadlab fly`` flies it, settles within the goal
+    # tolerance no later than the target, and after the trajectory's end it strays no
+    # farther than that tolerance (the arrival rule's aim; measured: 3.826 s and 0.044 m,
+    # 1.828 s and 0.084 m, 2.600 s and 0.094 m)
+    from quadlab.control.loops import fly
+    from quadlab.control.simulator import GOAL_TOLERANCE
+
+    w = load_world(shared_map(f"{name}.json"))
+    r = flight_ready_trajectory(w, 0.25, spec=ScenarioSpec(setups=("report",)))
+    traj = r.solution.trajectory
+    log = fly(traj, w)
+    assert log.reached_goal and log.flight_time <= target
+    end = np.asarray(traj.evaluate(traj.duration))[:3]
+    after = log.positions[log.t >= traj.duration]
+    assert np.linalg.norm(after - end, axis=1).max() <= GOAL_TOLERANCE
+    assert r.summary()["arrival_drift"] <= GOAL_TOLERANCE
 
 
 @pytest.mark.slow

@@ -3,6 +3,8 @@ computations, its problem's checks, and solved trajectories re-checked by the ma
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -168,6 +170,26 @@ def test_the_budget_is_kept_from_obstacles_too():
     assert verify_trajectory(w, sol.trajectory, 0.30).ok
 
 
+def test_least_durations_bound_their_pieces():
+    # the last piece asked for 1.5x its free optimum gets at least that, the others at
+    # least the problem's min_duration, every constraint still holds, and the bound costs
+    # time (the bounded problem's optimum cannot beat the free one's by more than the
+    # solver's tolerance on it, 1 %)
+    _, joins, problem = _lab_problem()
+    free = solve_corridor(problem, joins=joins)
+    floors = np.zeros(problem.pieces)
+    floors[-1] = 1.5 * free.durations[-1]
+    slow = replace(problem, min_durations=tuple(floors))
+    lo, hi = slow.duration_bounds
+    np.testing.assert_allclose(lo, np.maximum(floors, problem.min_duration))
+    np.testing.assert_allclose(hi, problem.max_duration)
+    sol = solve_corridor(slow, joins=joins, durations=free.durations)
+    assert sol.durations[-1] >= floors[-1] * (1 - 1e-12)
+    assert np.all(sol.durations >= problem.min_duration * (1 - 1e-12))
+    assert check_solution(slow, sol.trajectory, sol.budget) == ""
+    assert sol.trajectory.duration >= 0.99 * free.trajectory.duration
+
+
 def test_an_infeasible_problem_is_a_solver_error_not_a_trajectory():
     # pieces at most 0.05 s long cannot cross the room within the limits
     w, joins, problem = _lab_problem()
@@ -204,6 +226,8 @@ def test_an_infeasible_problem_is_a_solver_error_not_a_trajectory():
             "budget.extra has 1 values for a corridor of 2 boxes",
         ),
         ({"weight": -1.0}, "weight must be >= 0"),
+        ({"min_durations": (0.1,)}, r"min_durations: expected 2 finite values"),
+        ({"min_durations": (0.1, 30.0)}, r"below max_duration \(20 s\), got \[0\.1, 30\.0\]"),
     ],
 )
 def test_bad_problems_are_named(change, message):

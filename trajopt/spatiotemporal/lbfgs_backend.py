@@ -131,7 +131,7 @@ def _initial(
             raise TrajoptError(
                 f"durations: expected {problem.pieces} finite values, got shape {T.shape}"
             )
-    return q, np.clip(T, problem.min_duration, problem.max_duration)
+    return q, np.clip(T, *problem.duration_bounds)
 
 
 def _kernel_constants(problem: CorridorProblem) -> tuple:
@@ -178,7 +178,7 @@ def solve_corridor(
     *,
     joins: np.ndarray | None = None,
     durations: np.ndarray | None = None,
-    max_iterations: int = 4000,
+    max_iterations: int = 6000,
 ) -> CorridorSolution:
     """Solve ``problem`` (see the module's docstring).
 
@@ -191,12 +191,14 @@ def solve_corridor(
         max_iterations: L-BFGS-B iterations per penalty weight (over its restarts); a
             weight's round also ends after STALL_ITERATIONS that gained less than
             STALL_GAIN, so only maps still gaining reach the cap. The cap bounds the
-            time: maze_2022_3 (19 pieces) solves to 2.918 s in 1.2-1.3 s at 4000 and to
-            2.962 s in 0.9 s at 2000; maps of up to 9 pieces (the 50 generated mazes, the
-            lab legs) stop before 2000 and solve alike at both. Where the stall stop
-            ends the rounds, a rounding change moves L-BFGS-B's path and the result by up
-            to 1.5 % (maze_2022_3: 2.916 s with numpy's small products in the kernel,
-            2.962 s with its loops, at 2000).
+            time; only maze_2022_3 (19 pieces, 8 of them in nearly equal boxes along one
+            diagonal) reaches it, still gaining about 10 ms of flight per 100 iterations
+            at 4000: 2.918 s at 4000 in about 1 s, 2.800-2.854 s at 5000-7000, 2.80-2.90 s
+            up to 12000 (the flight-ready loop's first rounds, report set). Maps of up to
+            9 pieces (the 50 generated mazes, the lab legs) stop before 2000. Where the
+            stall stop ends the rounds, a rounding change moves L-BFGS-B's path and the
+            result by up to 1.5 % (maze_2022_3: 2.916 s with numpy's small products in
+            the kernel, 2.962 s with its loops, at 2000).
 
     Raises:
         SolverError: L-BFGS-B failed, or the result breaks a constraint (which one, where).
@@ -220,7 +222,8 @@ def solve_corridor(
     x = np.concatenate([q0.ravel(order="F"), np.log(T0)])
     lo, hi = p.overlaps
     bounds = [(a, b) for a, b in zip(lo.ravel(order="F"), hi.ravel(order="F"), strict=True)]
-    bounds += [(np.log(p.min_duration), np.log(p.max_duration))] * S
+    Tlo, Thi = p.duration_bounds
+    bounds += list(zip(np.log(Tlo), np.log(Thi), strict=True))
     iterations = 0
     for weight in WEIGHTS:
 

@@ -40,6 +40,9 @@ class CorridorProblem:
             maps 1e-5 gave trajectories 10-25 % longer than 1e-6, and 1e-7 ones up to 6 %
             shorter: the tracking budget, not the snap, keeps a fast trajectory trackable.
         min_duration, max_duration: bounds of each T_i, s.
+        min_durations: (S,) per-piece lower bounds on T_i, s (each at least
+            ``min_duration``; empty: ``min_duration`` for every piece), e.g. a slower
+            arrival on the last piece (``experiments.flight_ready``'s arrival rule).
     """
 
     boxes: np.ndarray
@@ -50,6 +53,7 @@ class CorridorProblem:
     weight: float = 1e-6
     min_duration: float = 0.02
     max_duration: float = 20.0
+    min_durations: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         b = np.array(self.boxes, dtype=float)
@@ -66,6 +70,13 @@ class CorridorProblem:
             raise TrajoptError(f"weight must be >= 0, got {self.weight}")
         if not 0 < self.min_duration < self.max_duration:
             raise TrajoptError("durations: expected 0 < min_duration < max_duration")
+        if self.min_durations:
+            m = np.asarray(self.min_durations, dtype=float)
+            if m.shape != (len(b),) or not np.all(np.isfinite(m)) or np.any(m >= self.max_duration):
+                raise TrajoptError(
+                    f"min_durations: expected {len(b)} finite values below max_duration "
+                    f"({self.max_duration:g} s), got {np.round(m, 4).tolist()}"
+                )
         lo, hi = box_overlaps(b)
         gap = np.where(np.any(hi - lo <= 0, axis=1))[0]
         if len(gap):
@@ -98,6 +109,15 @@ class CorridorProblem:
     def pieces(self) -> int:
         """Number of pieces S (one per box)."""
         return len(self.boxes)
+
+    @property
+    def duration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """((S,), (S,)) lower and upper bounds of the durations T_i, s."""
+        S = len(self.boxes)
+        lo = np.full(S, self.min_duration)
+        if self.min_durations:
+            lo = np.maximum(lo, np.asarray(self.min_durations, dtype=float))
+        return lo, np.full(S, self.max_duration)
 
     @property
     def overlaps(self) -> tuple[np.ndarray, np.ndarray]:
