@@ -23,8 +23,9 @@ and the fastest certified round is returned. A flight-ready round whose nominal 
 (the set's first loop, as ``quadlab fly`` flies it) is still farther than GOAL_TOLERANCE
 from the trajectory's end after the end, and so is timed by its late settling, is solved
 again with its arrival slowed (the arrival rule, ``arrival_floor``; at most
-ARRIVAL_ROUNDS times) and certified again; when such a round cannot be solved or
-certified, the last flight-ready one is returned. After
+ARRIVAL_ROUNDS times, counting failing rounds whose nominal flight strays so, which are
+slowed along with their tightening) and certified again; when such a round cannot be
+solved or certified, the last flight-ready one is returned. After
 at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
 stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
 scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
@@ -225,7 +226,7 @@ def flight_ready_trajectory(
     durations = None
     failed: tuple[TrackingBudget, Certificate] | None = None  # the last failing round
     floors = np.zeros(len(boxes))  # s: the pieces' least durations (the arrival rule)
-    arrivals: list[np.ndarray] = []
+    slowed = 0  # rounds whose arrival the rule slowed
 
     def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
         nonlocal corridor_time
@@ -260,9 +261,13 @@ def flight_ready_trajectory(
             if ready is None:
                 raise
             return ready  # (a slower arrival that could not be solved or certified)
+        # the arrival rule, in a failing round too (then along with the tightening)
+        more = arrival_floor(sol, cert, spec) if slowed < ARRIVAL_ROUNDS else None
+        if more is not None:
+            slowed += 1
+            floors = np.maximum(floors, more)
         if cert.flight_ready:
             best = FlightReady(p, boxes, sol, cert, bud, lim, history)
-            more = arrival_floor(sol, cert, spec) if len(arrivals) < ARRIVAL_ROUNDS else None
             if more is None:
                 return (
                     best
@@ -270,8 +275,6 @@ def flight_ready_trajectory(
                     else _refined(best, failed, refinements, margin, one_round)
                 )
             ready = best
-            arrivals.append(more)
-            floors = np.maximum(floors, more)
         else:
             # stalled: three failing rounds in a row, the last two bringing neither fewer
             # failing scenarios nor a worst miss (of the margin or the room) 1 mm smaller
@@ -289,10 +292,6 @@ def flight_ready_trajectory(
                 raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
             if lost_control:
                 lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
-            more = arrival_floor(sol, cert, spec) if len(arrivals) < ARRIVAL_ROUNDS else None
-            if more is not None:  # (the arrival is slowed while the budget is tightened)
-                arrivals.append(more)
-                floors = np.maximum(floors, more)
             if np.any(shortfall >= 0):
                 failed = (bud, cert)
                 bud = _tightened(bud, shortfall, sol.budget, need)
@@ -356,7 +355,8 @@ ARRIVAL_DECAY = 2.7
 """1/s: the rate at which the report controller's position error forgets the reference
 (kd / 2 of its position loop, ``control.gains.report_gains``; the error at the
 trajectory's end weighs what the reference did s seconds before by about
-exp(-ARRIVAL_DECAY s))."""
+exp(-ARRIVAL_DECAY s)). It is the first loop of the default and the report sets; a set
+led by another loop is slowed with the same weights."""
 ARRIVAL_ROUNDS = 2
 """Most rounds spent slowing the arrival."""
 
@@ -379,9 +379,10 @@ def arrival_floor(
     A loop that lags its reference is still off it when the reference comes to rest, and
     the flight time counts until the flight stays within GOAL_TOLERANCE of the goal: a
     flight that is still (or again) farther than that after the end is counted until it
-    settles. test_maze's nominal flight strays 0.119 m and flies 4.11 s for a 3.91 s
-    trajectory; the arrival slowed by this rule strays 0.053 m and flies 3.83 s for
-    4.10 s. With the drift d taken as the arrival's durations to the power
+    settles. test_maze's nominal flight (report set) strays 0.119 m and flies 4.11 s for
+    a 3.91 s trajectory; with its arrival slowed by this rule it strays 0.044 m and flies
+    3.83 s for 4.10 s, and lab_maze_1's 0.150 m and 1.80 s for 1.55 s become 0.077 m and
+    1.50 s for 1.71 s. With the drift d taken as the arrival's durations to the power
     -ARRIVAL_EXPONENT, each piece ending s before the end is asked for
     (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times its duration, w = exp(-ARRIVAL_DECAY s)
     its weight in the error at the end; every piece keeps at least the duration it had, so

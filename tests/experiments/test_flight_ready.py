@@ -195,6 +195,30 @@ def test_lab_maze_1_is_flight_ready_across_the_report_controllers_scenarios():
     assert nominal.flight_time <= 1.60
 
 
+def test_an_arrival_that_cannot_be_slowed_returns_the_certified_round(monkeypatch):
+    # lab_maze_1's first round is flight-ready with its nominal flight straying 0.150 m
+    # after the end; when the slower arrival cannot be solved, that certified round comes
+    # back (never an uncertified trajectory, never an error for a performance rule)
+    import quadlab.experiments.flight_ready as fr
+    from quadlab.trajopt import SolverError
+
+    solve = fr.solve_corridor
+    calls = []
+
+    def failing_second(*args, **kwargs):
+        calls.append(kwargs.get("durations"))
+        if len(calls) > 1:
+            raise SolverError("the corridor problem did not converge (test)")
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(fr, "solve_corridor", failing_second)
+    w = load_world("lab_maze_1")
+    r = flight_ready_trajectory(w, 0.25, spec=ScenarioSpec(setups=("report",)))
+    assert len(calls) == 2 and len(r.rounds) == 1
+    assert r.certificate.flight_ready and r.rounds[0].drift > GOAL_TOLERANCE
+    assert r.solution.trajectory.duration == r.rounds[0].duration
+
+
 def test_a_passing_round_with_centimetres_to_spare_is_refined_towards_the_failing_one():
     # lab_maze_3 across report and RotorPy's SE3Control: the tightening round overshoots
     # (the round that passes keeps 7 cm beyond the margin and the room, more than
