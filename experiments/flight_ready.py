@@ -19,13 +19,12 @@ again from the last joins. A step asks a short piece for its whole shortfall alt
 the slower flight then errs less, so the first round that passes after a tightened one can
 keep centimetres to spare; up to ``refinements`` more rounds then loosen the budget back
 towards the last one that failed (regula falsi on the worst flight's slack, ``_refined``)
-and the fastest certified round is returned. A flight-ready round whose nominal flight
-(the set's first loop, as ``quadlab fly`` flies it) is still farther than GOAL_TOLERANCE
-from the trajectory's end after the end, and so is timed by its late settling, is solved
-again with its arrival slowed (the arrival rule, ``arrival_floor``; at most
-ARRIVAL_ROUNDS times, counting failing rounds whose nominal flight strays so, which are
-slowed along with their tightening) and certified again; when such a round cannot be
-solved or certified, the last flight-ready one is returned. After
+and the fastest certified round is returned. Before the set flies a round's solution,
+its nominal flight (the set's first loop, as ``quadlab fly`` flies it) is flown alone: when
+that is still farther than GOAL_TOLERANCE from the trajectory's end after the end, and so
+is timed by its late settling, the solution is solved again with its arrival slowed (the
+arrival rule, ``arrival_floor``; at most ARRIVAL_ROUNDS solves in all, the least durations
+kept by the later rounds), and the set certifies that. After
 at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
 stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
 scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
@@ -42,10 +41,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from quadlab.control.batch import simulate_batch
 from quadlab.control.budgets import budget_for
 from quadlab.control.hover import hover_range
 from quadlab.control.scenarios import Certificate, ScenarioResult, ScenarioSpec, certify
-from quadlab.control.simulator import GOAL_TOLERANCE
+from quadlab.control.simulator import GOAL_TOLERANCE, FlightLog
+from quadlab.control.vehicle import CRAZYFLIE
 from quadlab.maps import World
 from quadlab.planners import NoPathError, PlanningError, PlanResult, plan
 from quadlab.planners.endpoints import hover_clearance, hover_point
@@ -136,7 +137,8 @@ class FlightReady:
             "pieces": len(self.boxes),
             "goal": self.plan.path[-1].tolist(),
             # (the certificate's first flight is the nominal one of the set's first loop,
-            # ScenarioSpec.scenarios)
+            # ScenarioSpec.scenarios: as ``quadlab fly`` flies it)
+            "nominal_flight_time": self.certificate.results[0].flight_time,
             "arrival_drift": arrival_drift(self.certificate.results[0], self.solution.trajectory),
             "max_budget": float(self.solution.budget.max()),
             "max_tilt": self.limits.max_tilt,
@@ -226,14 +228,31 @@ def flight_ready_trajectory(
     durations = None
     failed: tuple[TrackingBudget, Certificate] | None = None  # the last failing round
     floors = np.zeros(len(boxes))  # s: the pieces' least durations (the arrival rule)
-    slowed = 0  # rounds whose arrival the rule slowed
+    slowed = 0  # solves whose arrival the rule slowed
 
     def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
-        nonlocal corridor_time
+        nonlocal corridor_time, floors, slowed
         t1 = time.perf_counter()
         sol = solve_corridor(
             _problem(world, boxes, start, goal, lim, b, floors), joins=joins, durations=durations
         )
+        # the arrival rule, on the nominal flight alone before the set certifies the result
+        while slowed < ARRIVAL_ROUNDS:
+            more = arrival_floor(
+                sol, arrival_drift(_fly_nominal(sol.trajectory, world, spec), sol.trajectory)
+            )
+            if more is None:
+                break
+            slowed += 1
+            try:
+                sol = solve_corridor(
+                    _problem(world, boxes, start, goal, lim, b, np.maximum(floors, more)),
+                    joins=_joins(sol.trajectory),
+                    durations=sol.durations,
+                )
+            except SolverError:
+                break  # (the arrival as it was: the set certifies that)
+            floors = np.maximum(floors, more)
         t2 = time.perf_counter()
         cert = certify(sol.trajectory, world, spec, margin, processes=processes, goal=asked)
         t3 = time.perf_counter()
@@ -253,53 +272,28 @@ def flight_ready_trajectory(
         corridor_time = 0.0
         return sol, cert, measured
 
-    ready: FlightReady | None = None  # the last flight-ready round whose arrival strayed
     for _ in range(rounds):
-        try:
-            sol, cert, (shortfall, need, lost_control) = one_round(bud)
-        except (NotFlightReadyError, SolverError):
-            if ready is None:
-                raise
-            return ready  # (a slower arrival that could not be solved or certified)
-        # the arrival rule, in a failing round too (then along with the tightening)
-        more = arrival_floor(sol, cert, spec) if slowed < ARRIVAL_ROUNDS else None
-        if more is not None:
-            slowed += 1
-            floors = np.maximum(floors, more)
+        sol, cert, (shortfall, need, lost_control) = one_round(bud)
         if cert.flight_ready:
             best = FlightReady(p, boxes, sol, cert, bud, lim, history)
-            if more is None:
-                return (
-                    best
-                    if failed is None
-                    else _refined(best, failed, refinements, margin, one_round)
-                )
-            ready = best
-        else:
-            # stalled: three failing rounds in a row, the last two bringing neither fewer
-            # failing scenarios nor a worst miss (of the margin or the room) 1 mm smaller
-            if (
-                len(history) > 2
-                and not any(h.flight_ready for h in history[-3:])
-                and not any(
-                    history[k].failing < history[k - 1].failing
-                    or history[k].worst_shortfall <= history[k - 1].worst_shortfall - 1e-3
-                    for k in (-1, -2)
-                )
-            ):
-                if ready is not None:
-                    return ready
-                raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
-            if lost_control:
-                lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
-            if np.any(shortfall >= 0):
-                failed = (bud, cert)
-                bud = _tightened(bud, shortfall, sol.budget, need)
-        traj = sol.trajectory
-        joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
+            if failed is None:
+                return best
+            return _refined(best, failed, refinements, margin, one_round)
+        # stalled: two rounds in a row with neither fewer failing scenarios nor a worst
+        # miss (of the margin or the room) 1 mm smaller
+        if len(history) > 2 and not any(
+            history[k].failing < history[k - 1].failing
+            or history[k].worst_shortfall <= history[k - 1].worst_shortfall - 1e-3
+            for k in (-1, -2)
+        ):
+            raise NotFlightReadyError(_stalled(world, cert, sol.trajectory.duration, margin))
+        if lost_control:
+            lim = replace(lim, max_tilt=lim.max_tilt * TILT_BACKOFF)
+        if np.any(shortfall >= 0):
+            failed = (bud, cert)
+            bud = _tightened(bud, shortfall, sol.budget, need)
+        joins = _joins(sol.trajectory)
         durations = sol.durations
-    if ready is not None:
-        return ready
     w = cert.worst
     raise NotFlightReadyError(
         f"{world.name}: not flight-ready after {rounds} rounds; worst scenario {w.scenario.label} "
@@ -361,20 +355,19 @@ ARRIVAL_ROUNDS = 2
 """Most rounds spent slowing the arrival."""
 
 
-def arrival_drift(result: ScenarioResult, trajectory: PiecewisePolynomial) -> float:
-    """m: the farthest ``result``'s flight strays from ``trajectory``'s end once the
-    trajectory has ended (0 if it was not flown that long)."""
+def arrival_drift(flight: FlightLog | ScenarioResult, trajectory: PiecewisePolynomial) -> float:
+    """m: the farthest ``flight`` (its ``t`` (N,) s and ``positions`` (N, 3) m) strays from
+    ``trajectory``'s end once the trajectory has ended (0 if it was not flown that long)."""
     end = np.asarray(trajectory.evaluate(trajectory.duration))[:3]
-    after = result.positions[result.t >= trajectory.duration]
+    after = flight.positions[flight.t >= trajectory.duration]
     return float(np.max(np.linalg.norm(after - end, axis=1), initial=0.0))
 
 
-def arrival_floor(
-    solution: CorridorSolution, certificate: Certificate, spec: ScenarioSpec
-) -> np.ndarray | None:
-    """The arrival rule: (S,) s least durations that slow the arrival, or None when the
-    nominal flight of ``spec``'s first loop (the flight ``quadlab fly`` makes) stays within
-    GOAL_TOLERANCE of the trajectory's end once the trajectory has ended.
+def arrival_floor(solution: CorridorSolution, drift: float) -> np.ndarray | None:
+    """The arrival rule: (S,) s least durations that slow ``solution``'s arrival, or None
+    when its nominal flight strays at most GOAL_TOLERANCE from the trajectory's end once the
+    trajectory has ended (``drift``, m: ``arrival_drift`` of the nominal flight of the set's
+    first loop, the flight ``quadlab fly`` makes).
 
     A loop that lags its reference is still off it when the reference comes to rest, and
     the flight time counts until the flight stays within GOAL_TOLERANCE of the goal: a
@@ -389,22 +382,31 @@ def arrival_floor(
     the optimiser cannot take the time back from the pieces before. Where the drift is
     below the tolerance the rule does not act: there it decides nothing, and slowing the
     arrival there shrank it little (maze_2022_1: 0.084 m to 0.079 m for 0.1 s more)."""
-    traj = solution.trajectory
-    d = _nominal_drift(certificate, traj, spec)
-    if not d > GOAL_TOLERANCE:  # (nan: the set has no nominal flight)
+    if not drift > GOAL_TOLERANCE:
         return None
+    traj = solution.trajectory
     weight = np.exp(-ARRIVAL_DECAY * (traj.duration - traj.breaks[1:]))
-    return solution.durations * (d / ARRIVAL_DRIFT) ** (weight / ARRIVAL_EXPONENT)
+    return solution.durations * (drift / ARRIVAL_DRIFT) ** (weight / ARRIVAL_EXPONENT)
+
+
+def _fly_nominal(trajectory: PiecewisePolynomial, world: World, spec: ScenarioSpec) -> FlightLog:
+    """The nominal flight of ``spec``'s first loop (``ScenarioSpec.scenarios``' first), here."""
+    return simulate_batch([spec.scenarios()[0].job(trajectory, world, CRAZYFLIE)])[0]
 
 
 def _nominal_drift(
     certificate: Certificate, trajectory: PiecewisePolynomial, spec: ScenarioSpec
 ) -> float:
-    """m: ``arrival_drift`` of the nominal flight of ``spec``'s first loop (nan if the
-    certificate has none)."""
+    """m: ``arrival_drift`` of the nominal flight of ``spec``'s first loop in
+    ``certificate`` (nan if it has none)."""
     nominal = spec.scenarios()[0]
     r = next((r for r in certificate.results if r.scenario == nominal), None)
     return float("nan") if r is None else arrival_drift(r, trajectory)
+
+
+def _joins(trajectory: PiecewisePolynomial) -> np.ndarray:
+    """(S - 1, 3) m: where the trajectory's pieces meet."""
+    return np.asarray(trajectory.evaluate(trajectory.breaks[1:-1]))[:, :3]
 
 
 REFINE_SLACK = 0.03

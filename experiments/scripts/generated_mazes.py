@@ -1,7 +1,8 @@
 """Flight-ready trajectories on seeded lab-like mazes (``maps.generate.lab_maze``): for each
 seed the flight-ready trajectory across a scenario set, or the error that says why there is
-none; the median flight time and the ratios to the point-mass limit and to the path's
-time-optimal bound.
+none; the median duration, the median time the nominal flight of the set's first loop
+takes to settle at the goal ("flown", as ``quadlab fly`` counts it), and the ratios of the
+duration to the point-mass limit and to the path's time-optimal bound.
 
     python3 -m quadlab.experiments.scripts.generated_mazes [--seeds 50] [--setups report,rotorpy]
         [--json FILE]
@@ -40,6 +41,7 @@ def maze_row(seed: int, setups: tuple[str, ...], margin: float = 0.25) -> dict[s
         "seed": seed,
         "flight_ready": bool(s["flight_ready"]),
         "duration": s["duration"],
+        "flown": s["nominal_flight_time"],
         "point_mass_limit": s["point_mass_limit"],
         "duration_over_point_mass": s["duration_over_point_mass"],
         "duration_over_bound": s["duration_over_bound"],
@@ -65,6 +67,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "flight_ready": len(ok),
         "errors": {r["seed"]: r["error"] for r in rows if not r["flight_ready"]},
         "median_duration": med("duration"),
+        "median_flown": med("flown"),
         "median_duration_over_point_mass": med("duration_over_point_mass"),
         "median_duration_over_bound": med("duration_over_bound"),
         "median_rounds": med("rounds"),
@@ -92,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         if r["flight_ready"]:
             pm = r["duration_over_point_mass"]
             print(
-                f"seed {seed}: {r['duration']:.2f} s ("
+                f"seed {seed}: {r['duration']:.2f} s, flown {r['flown']:.2f} s ("
                 + ("no point-mass limit" if pm is None else f"{pm:.2f}x the point-mass limit")
                 + f", {r['duration_over_bound']:.2f}x its path's bound), worst "
                 f"{r['worst_clearance']:.3f} m, {r['rounds']} round(s), "

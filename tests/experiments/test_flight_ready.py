@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from quadlab.control.budgets import CALIBRATED, budget_for
 from quadlab.control.errors import ControlError
-from quadlab.control.scenarios import Certificate, ScenarioResult, ScenarioSpec
+from quadlab.control.scenarios import ScenarioResult, ScenarioSpec
 from quadlab.control.simulator import GOAL_TOLERANCE
 from quadlab.experiments.flight_ready import (
     ARRIVAL_DECAY,
@@ -132,17 +132,18 @@ def test_the_arrival_rule_slows_only_an_arrival_that_settles_outside_the_toleran
     # the nominal flight strays `drift` from the end 0.2 s after it: beyond the goal
     # tolerance every piece is asked for (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times
     # its duration, w = exp(-ARRIVAL_DECAY x the time from its end to the trajectory's);
-    # within it, and for a set whose nominal flight is missing, nothing
+    # within it, and for a set whose nominal flight is missing (nan), nothing
     spec = ScenarioSpec(setups=("report",))
     end = [1.0, 2.0, 1.2]
     sol = _resting([0.6, 0.3, 0.4], end)
     t = np.linspace(0.0, 2.5, 251)
     pos = np.tile(end, (len(t), 1))
     pos[np.argmin(np.abs(t - 1.5)), 0] += drift
+    pos[np.argmin(np.abs(t - 1.0)), 0] += 1.0  # (before the end: not the arrival's)
     nominal = ScenarioResult(spec.scenarios()[0], "completed", 1.0, 1.0, True, True, t, pos)
     assert arrival_drift(nominal, sol.trajectory) == pytest.approx(drift, abs=1e-12)
-    other = ScenarioResult(spec.scenarios()[1], "completed", 1.0, 1.0, True, True, t, pos)
-    got = arrival_floor(sol, Certificate(0.25, [nominal, other]), spec)
+    got = arrival_floor(sol, arrival_drift(nominal, sol.trajectory))
+    assert arrival_floor(sol, float("nan")) is None
     if not slowed:
         assert got is None
         return
@@ -152,7 +153,6 @@ def test_the_arrival_rule_slows_only_an_arrival_that_settles_outside_the_toleran
         got, sol.durations * (drift / ARRIVAL_DRIFT) ** (w / ARRIVAL_EXPONENT), rtol=1e-12
     )
     assert np.all(got >= sol.durations)
-    assert arrival_floor(sol, Certificate(0.25, [other]), spec) is None
 
 
 def test_a_tightened_budget_that_no_longer_fits_its_box_is_named():
@@ -183,16 +183,31 @@ def test_lab_maze_1_is_flight_ready_across_the_report_controllers_scenarios():
     assert traj.duration <= 2 * 1.94
     assert r.rounds and r.rounds[-1].flight_ready
     assert r.summary()["flight_ready"] is True
-    # the arrival rule: the first round's nominal flight strays 0.150 m after the end and
-    # is timed by its settling, 1.80 s for a 1.55 s trajectory; its arrival slowed, it
-    # stays within the goal tolerance after the end, so it is there before the reference
-    # ends (measured: 0.077 m, 1.50 s for 1.71 s)
-    assert r.rounds[0].drift > GOAL_TOLERANCE and r.rounds[0].flight_ready
+
+
+def test_the_arrival_rule_makes_lab_maze_1s_nominal_flight_settle_before_the_end(monkeypatch):
+    # without the rule the nominal flight (report's controller, direct loop, 500 Hz) is
+    # still 0.150 m from the end when the trajectory ends and is timed by its settling,
+    # 1.80 s for a 1.55 s trajectory; with it the arrival is slowed, the flight stays
+    # within the goal tolerance once the trajectory has ended, so it is there before the
+    # reference ends (measured: 0.077 m, 1.50 s for 1.71 s), in the same single round
+    import quadlab.experiments.flight_ready as fr
+
+    w = load_world("lab_maze_1")
+    spec = ScenarioSpec(setups=("report",))
+    r = flight_ready_trajectory(w, 0.25, spec=spec)
+    traj = r.solution.trajectory
     nominal = r.certificate.results[0]
-    assert nominal.scenario == spec.scenarios()[0]
+    assert nominal.scenario == spec.scenarios()[0] and len(r.rounds) == 1
     assert r.summary()["arrival_drift"] == arrival_drift(nominal, traj) <= GOAL_TOLERANCE
-    assert nominal.flight_time <= traj.duration
-    assert nominal.flight_time <= 1.60
+    assert r.rounds[0].drift == r.summary()["arrival_drift"]
+    assert r.summary()["nominal_flight_time"] == nominal.flight_time <= traj.duration
+    monkeypatch.setattr(fr, "ARRIVAL_ROUNDS", 0)
+    off = flight_ready_trajectory(w, 0.25, spec=spec)
+    late = off.certificate.results[0]
+    assert off.rounds[0].drift > GOAL_TOLERANCE
+    assert late.flight_time > off.solution.trajectory.duration
+    assert nominal.flight_time <= late.flight_time - 0.2
 
 
 def test_an_arrival_that_cannot_be_slowed_returns_the_certified_round(monkeypatch):
