@@ -314,31 +314,6 @@ def test_a_goal_without_room_for_the_hover_ends_just_above_it(shared_map):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("name", "target"), [("test_maze", 4.40), ("maze_2022_1", 2.29), ("maze_2022_3", 2.65)]
-)
-def test_the_issues_flown_time_targets_are_met(shared_map, name, target):
-    # the issue's targets for quadlab's controller in the direct loop (maze_2022_2's is
-    # above, with its hover): the trajectory certified across the report controller's
-    # scenarios, flown nominally as ``quadlab fly`` flies it, settles within the goal
-    # tolerance no later than the target, and after the trajectory's end it strays no
-    # farther than that tolerance (the arrival rule's aim; measured: 3.826 s and 0.044 m,
-    # 1.828 s and 0.084 m, 2.600 s and 0.094 m)
-    from quadlab.control.loops import fly
-    from quadlab.control.simulator import GOAL_TOLERANCE
-
-    w = load_world(shared_map(f"{name}.json"))
-    r = flight_ready_trajectory(w, 0.25, spec=ScenarioSpec(setups=("report",)))
-    traj = r.solution.trajectory
-    log = fly(traj, w)
-    assert log.reached_goal and log.flight_time <= target
-    end = np.asarray(traj.evaluate(traj.duration))[:3]
-    after = log.positions[log.t >= traj.duration]
-    assert np.linalg.norm(after - end, axis=1).max() <= GOAL_TOLERANCE
-    assert r.summary()["arrival_drift"] <= GOAL_TOLERANCE
-
-
-@pytest.mark.slow
 @pytest.mark.parametrize("name", ["test_maze", "maze_2022_1"])
 def test_shared_maps_are_flight_ready_or_say_why(shared_map, name):
     # the course and the lab legs through the command's chain: certified across the direct

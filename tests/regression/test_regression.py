@@ -23,6 +23,16 @@ from quadlab.maps import bundled_names
 BASELINE = json.loads((Path(__file__).parent / "baseline.json").read_text())
 
 
+TARGETS = {
+    "test_maze.json": 4.40,
+    "maze_2022_1.json": 2.29,
+    "maze_2022_2.json": 1.44,
+    "maze_2022_3.json": 2.65,
+}
+"""s: issue 14's flown-time targets for quadlab's controller in the direct loop (the
+flight-ready trajectory certified across the report controller's scenarios, flown
+nominally: the rows' own figures)."""
+
 SLOW = {"corridor_maze", "test_forest.json", "test_over_under.json", "maze_2022_3.json"}
 """Rows whose flight-ready trajectory takes over 10 s to optimise and certify here (many
 pieces); the rest run in the quick subset too."""
@@ -51,6 +61,8 @@ def test_no_regression(key, shared_map):
         assert got["min_clearance"] >= got["margin"]
     problem = compare_to_baseline(key, got, base)
     assert problem is None, problem
+    if key in TARGETS:
+        assert got["flight_time"] <= TARGETS[key], f"{key}: the issue's target"
 
 
 def test_the_baseline_holds_generated_mazes():
