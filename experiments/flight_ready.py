@@ -87,8 +87,10 @@ class NotFlightReadyError(TrajoptError):
 class Round:
     """One optimise-and-certify round (tightening or refining): duration (s), worst
     scenario clearance (m), whether it was flight-ready, the optimisation and certification
-    wall times (s), the failing scenarios, and the most any flown sample of a failing one
-    missed the margin or the room by (m; -inf when none did)."""
+    wall times (s; the optimisation's include the arrival rule's nominal flights and
+    re-solves), the failing scenarios, the most any flown sample of a failing one missed
+    the margin or the room by (m; -inf when none did), and the certified nominal flight's
+    drift after the trajectory's end (m, ``arrival_drift``; nan when the set has none)."""
 
     duration: float
     worst_clearance: float
@@ -352,7 +354,9 @@ trajectory's end weighs what the reference did s seconds before by about
 exp(-ARRIVAL_DECAY s)). It is the first loop of the default and the report sets; a set
 led by another loop is slowed with the same weights."""
 ARRIVAL_ROUNDS = 2
-"""Most rounds spent slowing the arrival."""
+"""Most re-solves spent slowing the arrival, over all rounds (test_maze's first solve
+strays 0.137 m; the rule's first step brings it to 0.048 m, lab_maze_2's 0.140 m to
+0.098 m)."""
 
 
 def arrival_drift(flight: FlightLog | ScenarioResult, trajectory: PiecewisePolynomial) -> float:
