@@ -240,13 +240,14 @@ def flight_ready_result(
     )
     try:  # a figure to report against: its failure is recorded, not raised
         try:
-            pm = solve_point_mass(problem, start_from=traj)
-        except SolverError:
-            # IPOPT's restoration phase can call the problem infeasible from one start
-            # (generated maze 5 from its trajectory); its joins at bang-bang times are the
-            # other start (1.446 s there)
+            # from the trajectory's joins at bang-bang times: the same optimum as from the
+            # trajectory itself on the maps measured, in 0.1-2 s where that start took up
+            # to 25 s (maze_2022_3 across the lab's loops; generated maze 5: 9.7 s) or
+            # was called infeasible by IPOPT's restoration phase
             joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
             pm = solve_point_mass(problem, joins=joins)
+        except SolverError:
+            pm = solve_point_mass(problem, start_from=traj)
         options.update(
             point_mass_limit=pm.duration, duration_over_point_mass=traj.duration / pm.duration
         )
