@@ -52,9 +52,14 @@ def _trajectory(args: argparse.Namespace) -> int:
             + (
                 f"; flight-ready over {s['scenarios']} scenarios of "
                 f"{', '.join(s['scenario_setups'])} in {s['rounds']} round(s), worst "
-                f"{s['worst_scenario']} at {s['worst_clearance']:.3f} m; "
-                f"{s['duration_over_point_mass']:.2f}x the point-mass limit "
-                f"{s['point_mass_limit']:.2f} s"
+                f"{s['worst_scenario']} at {s['worst_clearance']:.3f} m, the nominal flight "
+                f"at the goal in {s['nominal_flight_time']:.2f} s; "
+                + (
+                    f"{s['duration_over_point_mass']:.2f}x the point-mass limit "
+                    f"{s['point_mass_limit']:.2f} s"
+                    if s.get("point_mass_limit") is not None
+                    else "no point-mass limit (" + s.get("point_mass_error", "?") + ")"
+                )
                 if s.get("flight_ready")
                 else ""
             )

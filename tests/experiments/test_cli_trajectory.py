@@ -147,3 +147,25 @@ def test_an_optimiser_that_does_not_converge_exits_1_in_one_line(tmp_path, capsy
         == "quadlab: solver failed: the corridor problem did not converge: piece 3 breaks the thrust bound\n"
     )
     assert not (tmp_path / "t.csv").exists()
+
+
+def test_the_text_line_says_when_the_nominal_flight_arrives_and_a_missing_limit(
+    tmp_path, capsys, monkeypatch
+):
+    # the point-mass limit is a figure to report against: when IPOPT fails from both
+    # starts the trajectory is still given (exit 0) and the line says why the figure is
+    # missing, beside when the nominal flight is at the goal
+    import quadlab.trajopt.spatiotemporal.ipopt_backend as backend
+    from quadlab.trajopt import SolverError
+
+    def fail(*args, **kwargs):
+        raise SolverError("IPOPT: restoration failed (test)")
+
+    monkeypatch.setattr(backend, "solve_point_mass", fail)
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    args += ["--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "no point-mass limit (IPOPT: restoration failed (test))" in out
+    ft = float(out.split("the nominal flight at the goal in ")[1].split(" s")[0])
+    assert 1.0 < ft < 1.6  # (1.50 s measured)
