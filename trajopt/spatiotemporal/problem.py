@@ -42,7 +42,7 @@ class CorridorProblem:
         min_duration, max_duration: bounds of each T_i, s.
         min_durations: (S,) per-piece lower bounds on T_i, s (each at least
             ``min_duration``; empty: ``min_duration`` for every piece), e.g. a slower
-            arrival on the last piece (``experiments.flight_ready``'s arrival rule).
+            arrival (the pieces before the end: ``experiments.flight_ready``'s arrival rule).
     """
 
     boxes: np.ndarray
