@@ -421,7 +421,8 @@ def certify(
     goal: np.ndarray | None = None,
 ) -> Certificate:
     """Fly ``trajectory`` in every scenario of ``spec`` (default ``ScenarioSpec()``) in
-    ``processes`` worker processes; returns the Certificate. A flight reaches the goal when
+    ``processes`` worker processes; returns the Certificate, its results in the order of
+    ``ScenarioSpec.scenarios`` (the nominal flight of the first setup first). A flight reaches the goal when
     it settles within GOAL_TOLERANCE of the trajectory's end and, where ``goal`` (3,) m is
     given (the goal asked for, when the trajectory ends beside it), ends within
     GOAL_TOLERANCE of that too."""

@@ -90,7 +90,7 @@ class Round:
     wall times (s; the optimisation's include the arrival rule's nominal flights and
     re-solves), the failing scenarios, the most any flown sample of a failing one missed
     the margin or the room by (m; -inf when none did), and the certified nominal flight's
-    drift after the trajectory's end (m, ``arrival_drift``; nan when the set has none)."""
+    drift after the trajectory's end (m, ``arrival_drift``)."""
 
     duration: float
     worst_clearance: float
@@ -141,7 +141,7 @@ class FlightReady:
             # (the certificate's first flight is the nominal one of the set's first loop,
             # ScenarioSpec.scenarios: as ``quadlab fly`` flies it)
             "nominal_flight_time": self.certificate.results[0].flight_time,
-            "arrival_drift": arrival_drift(self.certificate.results[0], self.solution.trajectory),
+            "arrival_drift": _nominal_drift(self.certificate, self.solution.trajectory),
             "max_budget": float(self.solution.budget.max()),
             "max_tilt": self.limits.max_tilt,
         }
@@ -231,6 +231,7 @@ def flight_ready_trajectory(
     failed: tuple[TrackingBudget, Certificate] | None = None  # the last failing round
     floors = np.zeros(len(boxes))  # s: the pieces' least durations (the arrival rule)
     slowed = 0  # solves whose arrival the rule slowed
+    nominal = spec.scenarios()[0]  # the nominal flight of the set's first loop
 
     def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
         nonlocal corridor_time, floors, slowed
@@ -240,21 +241,21 @@ def flight_ready_trajectory(
         )
         # the arrival rule, on the nominal flight alone before the set certifies the result
         while slowed < ARRIVAL_ROUNDS:
-            more = arrival_floor(
-                sol, arrival_drift(_fly_nominal(sol.trajectory, world, spec), sol.trajectory)
-            )
+            flight = simulate_batch([nominal.job(sol.trajectory, world, CRAZYFLIE)])[0]
+            more = arrival_floor(sol, arrival_drift(flight, sol.trajectory))
             if more is None:
                 break
             slowed += 1
+            slower = np.maximum(floors, more)
             try:
                 sol = solve_corridor(
-                    _problem(world, boxes, start, goal, lim, b, np.maximum(floors, more)),
-                    joins=_joins(sol.trajectory),
+                    _problem(world, boxes, start, goal, lim, b, slower),
+                    joins=sol.trajectory.joins,
                     durations=sol.durations,
                 )
             except SolverError:
                 break  # (the arrival as it was: the set certifies that)
-            floors = np.maximum(floors, more)
+            floors = slower
         t2 = time.perf_counter()
         cert = certify(sol.trajectory, world, spec, margin, processes=processes, goal=asked)
         t3 = time.perf_counter()
@@ -268,7 +269,7 @@ def flight_ready_trajectory(
                 t3 - t2,
                 sum(not r.keeps(margin) for r in cert.results),
                 float(np.max(measured[0], initial=-np.inf)),
-                _nominal_drift(cert, sol.trajectory, spec),
+                _nominal_drift(cert, sol.trajectory),
             )
         )
         corridor_time = 0.0
@@ -294,7 +295,7 @@ def flight_ready_trajectory(
         if np.any(shortfall >= 0):
             failed = (bud, cert)
             bud = _tightened(bud, shortfall, sol.budget, need)
-        joins = _joins(sol.trajectory)
+        joins = sol.trajectory.joins
         durations = sol.durations
     w = cert.worst
     raise NotFlightReadyError(
@@ -393,24 +394,10 @@ def arrival_floor(solution: CorridorSolution, drift: float) -> np.ndarray | None
     return solution.durations * (drift / ARRIVAL_DRIFT) ** (weight / ARRIVAL_EXPONENT)
 
 
-def _fly_nominal(trajectory: PiecewisePolynomial, world: World, spec: ScenarioSpec) -> FlightLog:
-    """The nominal flight of ``spec``'s first loop (``ScenarioSpec.scenarios``' first), here."""
-    return simulate_batch([spec.scenarios()[0].job(trajectory, world, CRAZYFLIE)])[0]
-
-
-def _nominal_drift(
-    certificate: Certificate, trajectory: PiecewisePolynomial, spec: ScenarioSpec
-) -> float:
-    """m: ``arrival_drift`` of the nominal flight of ``spec``'s first loop in
-    ``certificate`` (nan if it has none)."""
-    nominal = spec.scenarios()[0]
-    r = next((r for r in certificate.results if r.scenario == nominal), None)
-    return float("nan") if r is None else arrival_drift(r, trajectory)
-
-
-def _joins(trajectory: PiecewisePolynomial) -> np.ndarray:
-    """(S - 1, 3) m: where the trajectory's pieces meet."""
-    return np.asarray(trajectory.evaluate(trajectory.breaks[1:-1]))[:, :3]
+def _nominal_drift(certificate: Certificate, trajectory: PiecewisePolynomial) -> float:
+    """m: ``arrival_drift`` of the certificate's first flight, the nominal one of the set's
+    first loop (``certify`` flies ``ScenarioSpec.scenarios`` in order, that one first)."""
+    return arrival_drift(certificate.results[0], trajectory)
 
 
 REFINE_SLACK = 0.03

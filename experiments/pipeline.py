@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 
-import numpy as np
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
 from quadlab.trajopt import (
@@ -244,8 +243,7 @@ def flight_ready_result(
             # trajectory itself on the maps measured, in 0.1-2 s where that start took up
             # to 25 s (maze_2022_3 across the lab's loops; generated maze 5: 9.7 s) or
             # was called infeasible by IPOPT's restoration phase
-            joins = np.asarray(traj.evaluate(traj.breaks[1:-1]))[:, :3]
-            pm = solve_point_mass(problem, joins=joins)
+            pm = solve_point_mass(problem, joins=traj.joins)
         except SolverError:
             pm = solve_point_mass(problem, start_from=traj)
         options.update(

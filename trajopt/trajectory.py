@@ -99,6 +99,11 @@ class PiecewisePolynomial:
         return np.diff(self.breaks)
 
     @property
+    def joins(self) -> np.ndarray:
+        """(S - 1, 3) positions where consecutive segments meet, m."""
+        return np.asarray(self.evaluate(self.breaks[1:-1]))[:, :3]
+
+    @property
     def num_segments(self) -> int:
         """Number of polynomial pieces S."""
         return self.coeffs.shape[0]

@@ -132,7 +132,7 @@ def test_the_arrival_rule_slows_only_an_arrival_that_settles_outside_the_toleran
     # the nominal flight strays `drift` from the end 0.2 s after it: beyond the goal
     # tolerance every piece is asked for (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times
     # its duration, w = exp(-ARRIVAL_DECAY x the time from its end to the trajectory's);
-    # within it, and for a set whose nominal flight is missing (nan), nothing
+    # within it, and for a drift that is not a number (nan), nothing
     spec = ScenarioSpec(setups=("report",))
     end = [1.0, 2.0, 1.2]
     sol = _resting([0.6, 0.3, 0.4], end)
