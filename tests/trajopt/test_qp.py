@@ -43,8 +43,14 @@ def test_backends_agree(order):
 @pytest.mark.parametrize("order", [2, 3, 4, 6])
 def test_closed_form_with_moving_ends_and_uneven_times_matches_clarabel(order):
     """Moving end states, 0.3-3x times, waypoints far from the origin (the solve works on
-    position differences): the closed form's cost (from the solve's identity J = f'Hf -
-    u'y, not from the coefficients) agrees with the interior-point QP to 1e-8."""
+    position differences). The closed form's cost is its pieces' own cost (the quadrature
+    of their squared r-th derivative, exact for these degrees) to 1e-12: computed as a sum
+    of squares, not by an identity that cancels (J = f'Hf - u'y was 2.5e-8 off at order 6).
+    Against the interior-point QP the tolerance is Clarabel's: it stops at a duality gap
+    of tol_gap_rel = 1e-8 relative in its own equilibrated scaling, which puts its cost up
+    to a few times that from the optimum in ours (1.1e-8 measured at order 6); 10x."""
+    import clarabel
+
     rng = np.random.default_rng(40 + order)
     base = random_problem(30 + order, m=20, order=order)
     w = base.waypoints + np.array([1e3, -2e3, 5e2])
@@ -52,7 +58,9 @@ def test_closed_form_with_moving_ends_and_uneven_times_matches_clarabel(order):
     sd, ed = rng.normal(size=(2, order - 1, 3))
     p = MinDerivativeProblem(w, t, order, sd, ed)
     cf, ref = solve(p), solve(p, "clarabel")
-    assert cf.cost == pytest.approx(ref.cost, rel=1e-8)
+    assert cf.cost == pytest.approx(quadrature_cost(cf.trajectory, order), rel=1e-12)
+    gap = clarabel.DefaultSettings().tol_gap_rel
+    assert cf.cost == pytest.approx(ref.cost, rel=10 * gap)
     tt = np.linspace(0, cf.trajectory.duration, 400)
     np.testing.assert_allclose(cf.trajectory(tt), ref.trajectory(tt), rtol=0, atol=1e-5)
     np.testing.assert_allclose(cf.trajectory(0.0, 1), sd[0], atol=1e-9)

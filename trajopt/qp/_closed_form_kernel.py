@@ -9,8 +9,8 @@ couple only to knots j -1 and j + 1, so the normal equations are block tridiagon
 one back substitution. Since H[:, r] = -H[:, 0] (a constant offset has no r-th derivative),
 positions enter only through differences, which keeps far-from-origin waypoints exact.
 
-The optimal cost follows from the solve: J = f^T H_ff f - u^T y for the fixed values f,
-the free u and the right-hand side y = -H_uf f, so no per-segment quadratic is summed.
+The optimal cost is the quadrature of the solved pieces' squared r-th derivative (``_cost``),
+not the identity J = f^T H_ff f - u^T y, which cancels.
 
 The body is generic in r; one small compiled entry per r passes r as a constant so that
 LLVM unrolls the block loops (twice as fast as a runtime r).
@@ -48,12 +48,12 @@ def _blocks(hd, r, t, pw, a, bb, c, gs, ge):
 
 @njit(cache=True, fastmath=True, inline="always")
 def _solve_free(durations, d, hd, r):
-    """Fill d[1..m-1, 1..r-1] with the optimal free derivatives; returns u^T y."""
+    """Fill d[1..m-1, 1..r-1] with the optimal free derivatives."""
     m = durations.shape[0]
     b = r - 1
     nf = m - 1
     if b == 0 or nf == 0:
-        return 0.0
+        return
     pw = np.empty(2 * r)
     a_cur = np.empty((b, b))
     b_prev = np.empty((b, b))
@@ -121,7 +121,6 @@ def _solve_free(durations, d, hd, r):
         b_prev, b_cur = b_cur, b_prev
         c_prev, c_cur = c_cur, c_prev
         ge_prev, ge_cur = ge_cur, ge_prev
-    uy = 0.0
     for fj in range(nf - 1, -1, -1):
         for p in range(b):
             for ax in range(3):
@@ -130,42 +129,38 @@ def _solve_free(durations, d, hd, r):
                     for q in range(b):
                         s -= w[fj, p, q] * d[fj + 2, 1 + q, ax]
                 d[fj + 1, 1 + p, ax] = s
-                uy += s * y0[fj, p, ax]
-    return uy
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def _fixed_cost(durations, d, hd, r, pw):
-    """f^T H_ff f: position differences everywhere, end derivatives on the end segments."""
-    m = durations.shape[0]
-    b = r - 1
+def _cost(breaks, coeffs, r, nodes, weights):
+    """The integral of the squared r-th derivative of the solved pieces, by r-point
+    Gauss-Legendre quadrature (``nodes`` (r,) on [0, 1], ``weights`` (r,) summing to 1):
+    exact for the degree 2r - 2 integrand, and a sum of squares, so it carries no
+    cancellation. (The identity J = f^T H_ff f - u^T y, and the endpoint-derivative form
+    e^T H e, both subtract numbers that grow as T^(1 - 2r): 2.5e-8 relative off the
+    pieces' own cost at order 6, where this is 1e-13.)"""
+    m = coeffs.shape[0]
+    n = 2 * r
     total = 0.0
     for i in range(m):
-        _powers(durations[i], 2 * r, pw)
-        for ax in range(3):
-            dp = d[i, 0, ax] - d[i + 1, 0, ax]
-            s = hd[0, 0] * pw[0] * dp * dp
-            if i == 0:
-                for p in range(b):
-                    v = d[0, 1 + p, ax]
-                    s += 2.0 * hd[1 + p, 0] * pw[1 + p] * v * dp
-                    for q in range(b):
-                        s += hd[1 + p, 1 + q] * pw[2 + p + q] * v * d[0, 1 + q, ax]
-            if i == m - 1:
-                for p in range(b):
-                    v = d[m, 1 + p, ax]
-                    s += 2.0 * hd[r + 1 + p, 0] * pw[1 + p] * v * dp
-                    for q in range(b):
-                        s += hd[r + 1 + p, r + 1 + q] * pw[2 + p + q] * v * d[m, 1 + q, ax]
-                    if i == 0:
-                        for q in range(b):
-                            s += 2.0 * hd[1 + q, r + 1 + p] * pw[2 + p + q] * d[0, 1 + q, ax] * v
-            total += s
+        t = breaks[i + 1] - breaks[i]
+        s = 0.0
+        for g in range(r):
+            tau = t * nodes[g]
+            for ax in range(3):
+                v = 0.0
+                for k in range(n - 1, r - 1, -1):  # Horner on c_k k! / (k - r)!
+                    f = 1.0
+                    for j in range(k - r + 1, k + 1):
+                        f *= j
+                    v = v * tau + coeffs[i, k, ax] * f
+                s += weights[g] * v * v
+        total += t * s
     return total
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
+def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, r):
     m = durations.shape[0]
     n = 2 * r
     d = np.empty((m + 1, r, 3))  # derivatives of orders 0..r-1 at every knot
@@ -176,9 +171,7 @@ def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
         for ax in range(3):
             d[0, k + 1, ax] = start_d[k, ax]
             d[m, k + 1, ax] = end_d[k, ax]
-    uy = _solve_free(durations, d, hd, r)
-    pw = np.empty(n)
-    cost = _fixed_cost(durations, d, hd, r, pw) - uy
+    _solve_free(durations, d, hd, r)
     breaks = np.empty(m + 1)
     breaks[0] = 0.0
     coeffs = np.empty((m, n, 4))
@@ -204,38 +197,38 @@ def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, r):
                     s += ainv[p, q] * en[q, ax]
                 coeffs[i, p, ax] = s * ik
             ik *= inv
-    return breaks, coeffs, cost
+    return breaks, coeffs, _cost(breaks, coeffs, r, nodes, weights)
 
 
 # One compiled entry per order: r is a constant inside each, so the block loops unroll.
 @njit(cache=True, fastmath=True)
-def _r1(durations, waypoints, start_d, end_d, hd, ainv):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 1)
+def _r1(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 1)
 
 
 @njit(cache=True, fastmath=True)
-def _r2(durations, waypoints, start_d, end_d, hd, ainv):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 2)
+def _r2(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 2)
 
 
 @njit(cache=True, fastmath=True)
-def _r3(durations, waypoints, start_d, end_d, hd, ainv):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 3)
+def _r3(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 3)
 
 
 @njit(cache=True, fastmath=True)
-def _r4(durations, waypoints, start_d, end_d, hd, ainv):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 4)
+def _r4(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 4)
 
 
 @njit(cache=True, fastmath=True)
-def _r5(durations, waypoints, start_d, end_d, hd, ainv):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 5)
+def _r5(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 5)
 
 
 @njit(cache=True, fastmath=True)
-def _r6(durations, waypoints, start_d, end_d, hd, ainv):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, 6)
+def _r6(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
+    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 6)
 
 
 _ENTRIES = (None, _r1, _r2, _r3, _r4, _r5, _r6)
@@ -248,6 +241,8 @@ def closed_form(
     end_d: np.ndarray,
     hd: np.ndarray,
     ainv: np.ndarray,
+    nodes: np.ndarray,
+    weights: np.ndarray,
     r: int,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Minimum-derivative trajectory with fixed positions and end derivatives.
@@ -258,10 +253,11 @@ def closed_form(
         start_d, end_d: (r - 1, 3) derivatives of orders 1..r-1 at the ends.
         hd: (2r, 2r) cost Hessian in normalised endpoint derivatives.
         ainv: (2r, 2r) inverse of the normalised endpoint matrix.
+        nodes, weights: (r,) Gauss-Legendre nodes on [0, 1] and weights summing to 1.
         r: derivative order, 1..6.
 
     Returns:
         (breaks (M + 1,) s; coefficients (M, 2r, 4) in ascending powers of local time, the
         last axis x, y, z and a zero yaw; the cost summed over the axes).
     """
-    return _ENTRIES[r](durations, waypoints, start_d, end_d, hd, ainv)
+    return _ENTRIES[r](durations, waypoints, start_d, end_d, hd, ainv, nodes, weights)

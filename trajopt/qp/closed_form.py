@@ -29,6 +29,14 @@ def _hessian(r: int) -> np.ndarray:
     return np.array(endpoint_hessian(r))
 
 
+@lru_cache(maxsize=8)
+def _gauss(r: int) -> tuple[np.ndarray, np.ndarray]:
+    """r-point Gauss-Legendre nodes on [0, 1] and weights summing to 1 (exact for the
+    squared r-th derivative of a degree 2r - 1 piece)."""
+    x, w = np.polynomial.legendre.leggauss(r)
+    return (x + 1.0) / 2.0, w / 2.0
+
+
 def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
     """Solve an equality-only MinDerivativeProblem exactly."""
     free = problem.free_waypoints
@@ -47,6 +55,7 @@ def solve_closed_form(problem: MinDerivativeProblem) -> QPSolution:
         problem.end_derivatives,
         _hessian(r),
         _ainv(r),
+        *_gauss(r),
         r,
     )
     traj = PiecewisePolynomial.trusted(breaks, coeffs)
