@@ -34,6 +34,7 @@ def plan(
     clearance_weight: float = 0.0,
     preferred_clearance: float = 0.6,
     step: float = 0.02,
+    max_checks: int | None = None,
 ) -> PlanResult:
     """Plan a path that keeps ``margin`` (m) from every obstacle.
 
@@ -55,6 +56,9 @@ def plan(
             ``preferred_clearance`` (m) where the map has room, and the shortcut keeps that
             berth (``planners.wide_berth``).
         step: OMPL motion-check step, m.
+        max_checks: OMPL only: stop after this many state validity checks (or at the time
+            limit, whichever comes first); with a seed, the plan is then the same on a busy
+            machine as on a quiet one.
 
     Returns:
         A PlanResult (path (N, 3), length, expanded, planning time, method, margin).
@@ -91,6 +95,7 @@ def plan(
             seed=seed,
             simplify=simplify,
             step=step,
+            max_checks=max_checks,
         )
     else:
         raise PlanningError(

@@ -50,6 +50,7 @@ class OmplQuery:
     time_limit: float  # s
     simplify: bool
     seed: int | None
+    max_checks: int | None = None  # state validity checks after which planning stops
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,7 @@ class OmplOutcome:
     path: np.ndarray | None
     solve_time: float
     exact: bool
+    checks: int = 0
 
 
 def solve(q: OmplQuery) -> OmplOutcome:
@@ -83,7 +85,10 @@ def solve(q: OmplQuery) -> OmplOutcome:
     need = q.margin + q.step / 2.0
     point_clearance(0.0, 0.0, 0.0, boxes)  # load the compiled kernel outside the time limit
 
+    checks = [0]
+
     def valid(state) -> bool:
+        checks[0] += 1
         return bool(point_clearance(state[0], state[1], state[2], boxes) >= need)
 
     setup.setStateValidityChecker(valid)
@@ -97,7 +102,15 @@ def solve(q: OmplQuery) -> OmplOutcome:
     setup.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     setup.setPlanner(getattr(og, OMPL_PLANNERS[q.planner])(si))
     t0 = time.perf_counter()
-    status = setup.solve(float(q.time_limit))
+    if q.max_checks is None:
+        status = setup.solve(float(q.time_limit))
+    else:  # a budget of work, not of wall time: the same plan on a busy machine
+        budget = int(q.max_checks)
+        ptc = ob.plannerOrTerminationCondition(
+            ob.timedPlannerTerminationCondition(float(q.time_limit)),
+            ob.PlannerTerminationCondition(lambda: checks[0] >= budget),
+        )
+        status = setup.solve(ptc)
     elapsed = time.perf_counter() - t0
     exact = bool(setup.haveExactSolutionPath())
     path = None
@@ -115,7 +128,7 @@ def solve(q: OmplQuery) -> OmplOutcome:
     text = str(status)
     del setup, si, space, bounds, start, goal, status
     gc.collect()
-    return OmplOutcome(text, path, elapsed, exact)
+    return OmplOutcome(text, path, elapsed, exact, checks[0])
 
 
 def solve_isolated(q: OmplQuery) -> OmplOutcome:

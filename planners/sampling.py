@@ -12,6 +12,11 @@ from quadlab.planners.ompl_adapter import OMPL_PLANNERS, OmplQuery, solve, solve
 from quadlab.planners.result import PlanResult, polyline_length, verified_path
 
 
+THREADED = ("prmstar",)
+"""Planners that sample in a thread of their own (OMPL's PRM family): a work budget cannot
+make them reproducible, and OMPL's Python termination condition deadlocks with it."""
+
+
 def sampling_plan(
     world: World,
     start: np.ndarray | None = None,
@@ -23,6 +28,7 @@ def sampling_plan(
     seed: int | None = None,
     simplify: bool = True,
     step: float = 0.02,
+    max_checks: int | None = None,
 ) -> PlanResult:
     """Plan with an OMPL planner; every returned path is re-checked by the collision layer.
 
@@ -32,11 +38,15 @@ def sampling_plan(
         method: one of ``OMPL_PLANNERS`` (rrtconnect, rrtstar, informedrrtstar, bitstar,
             prmstar, aorrtc, fmtstar).
         margin: obstacle clearance, m.
-        time_limit: planning time, s. Anytime planners (RRT*, BIT*, ...) use all of it.
+        time_limit: planning time, s. Anytime planners (RRT*, BIT*, ...) use all of it,
+            so what they return depends on how busy the machine is; ``max_checks`` does not.
         seed: random seed; a seeded query runs in a fresh process so that the seed governs
             all sampling (reproducible for planners that stop at their first solution).
         simplify: apply OMPL's path simplification (motion-checked like the planner).
         step: motion-check step, m; states are tested at ``margin + step / 2``.
+        max_checks: stop after this many state validity checks (a budget of work), or at
+            ``time_limit``, whichever comes first; None: the time limit alone. With a seed,
+            a work budget gives the same plan however loaded the machine is.
 
     Raises:
         PlanningError: unknown method, bad limits or endpoints.
@@ -49,6 +59,17 @@ def sampling_plan(
         )
     if not (np.isfinite(time_limit) and 0 < time_limit <= 3600):
         raise PlanningError(f"time_limit must be in (0, 3600] s, got {time_limit}")
+    if max_checks is not None and not (
+        isinstance(max_checks, (int, np.integer))
+        and not isinstance(max_checks, bool)
+        and max_checks >= 1
+    ):
+        raise PlanningError(f"max_checks must be an integer >= 1 or None, got {max_checks!r}")
+    if max_checks is not None and method in THREADED:
+        raise PlanningError(
+            f"max_checks: {method} grows its roadmap in a second thread, so its work is not "
+            "reproducible; give it time_limit alone"
+        )
     if not (np.isfinite(step) and 1e-4 <= step <= 1.0):
         raise PlanningError(f"step must be in [1e-4, 1] m, got {step}")
     if not (np.isfinite(margin) and margin >= 0):
@@ -66,12 +87,15 @@ def sampling_plan(
         float(time_limit),
         bool(simplify),
         seed,
+        None if max_checks is None else int(max_checks),
     )
     out = solve(q) if seed is None else solve_isolated(q)
     if out.path is None:
         raise NoPathError(
             f"{method} found no path from {s.tolist()} to {g.tolist()} in {world.name} within "
-            f"the time limit of {time_limit:g} s (margin {margin:g} m): {out.status}",
+            f"the time limit of {time_limit:g} s"
+            + ("" if max_checks is None else f" or {max_checks} validity checks")
+            + f" (margin {margin:g} m): {out.status}",
             reason="timeout",
         )
     path = out.path
@@ -85,5 +109,11 @@ def sampling_plan(
         min_clearance=verdict.min_clearance,
         planning_time=time.perf_counter() - t0,
         cost=polyline_length(path),
-        info={"solve_time": out.solve_time, "status": out.status, "seed": seed, "step": step},
+        info={
+            "solve_time": out.solve_time,
+            "status": out.status,
+            "seed": seed,
+            "step": step,
+            "checks": out.checks,
+        },
     )

@@ -190,6 +190,35 @@ def test_least_durations_bound_their_pieces():
     assert sol.trajectory.duration >= 0.99 * free.trajectory.duration
 
 
+def test_a_result_past_a_dynamic_limit_is_slowed_uniformly_into_it():
+    """A penalty method leaves a finite weight's remnant of a violation; the solver slows
+    such a result uniformly by the least factor that keeps every limit (feasibility is
+    monotone in the factor, so bisection finds it to 1e-4). The solution flown 8 % faster
+    breaks its limits; the repair slows it back by at most 8 % (its own feasible speed), to
+    a trajectory check_solution accepts, while 2e-4 less slow-down still breaks one."""
+    from quadlab.trajopt.spatiotemporal.lbfgs_backend import (
+        _dilated,
+        _kernel_constants,
+        _least_dilation,
+    )
+
+    _, joins, problem = _lab_problem()
+    sol = solve_corridor(problem, joins=joins)
+    constants = _kernel_constants(problem)
+    T = sol.durations
+    c = sol.trajectory.coeffs[:, :, :3]
+    fast_T, fast_c = T / 1.08, c * 1.08 ** np.arange(8)[None, :, None]
+    assert check_solution(problem, *_dilated(problem, fast_T, fast_c, constants, 1.0))
+    f = _least_dilation(problem, fast_T, fast_c, constants, 1.2)
+    assert f is not None and 1.0 < f <= 1.08 + 1e-4
+    assert check_solution(problem, *_dilated(problem, fast_T, fast_c, constants, f)) == ""
+    assert check_solution(problem, *_dilated(problem, fast_T, fast_c, constants, f - 2e-4))
+    # a cap below the need, or duration bounds that leave no room, refuse it
+    assert _least_dilation(problem, fast_T, fast_c, constants, 1.0 + (f - 1) / 2) is None
+    short = replace(problem, max_duration=float(fast_T.max()) * 1.0001)
+    assert _least_dilation(short, fast_T, fast_c, constants, 1.2) is None
+
+
 def test_an_infeasible_problem_is_a_solver_error_not_a_trajectory():
     # pieces at most 0.05 s long cannot cross the room within the limits
     w, joins, problem = _lab_problem()

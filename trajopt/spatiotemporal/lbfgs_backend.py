@@ -259,19 +259,24 @@ def solve_corridor(
                 break
             previous = float(res.fun)
     T, c, _ = unpack(x)
-    coeffs = np.zeros((S, DEGREE + 1, 4))
-    coeffs[:, :, :3] = c.reshape(S, DEGREE + 1, 3)
-    traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(T)]), coeffs)
-    budget = corridor_penalty(c, T, *constants, 0.0, SMOOTH_MAX)[3]
+    c = c.reshape(S, DEGREE + 1, 3)
+    traj, budget = _dilated(p, T, c, constants, 1.0)
     check = check_solution(p, traj, budget)
+    dilation = 1.0
     if check:
-        raise SolverError(
-            f"the corridor problem did not converge to a feasible trajectory: {check}"
-        )
+        dilation = _least_dilation(p, T, c, constants, MAX_DILATION)
+        if dilation is None:
+            raise SolverError(
+                f"the corridor problem did not converge to a feasible trajectory: {check}"
+            )
+        traj, budget = _dilated(p, T, c, constants, dilation)
     jb, ab = _bounds(traj)
+    message = str(res.message)
+    if dilation > 1.0:
+        message += f"; slowed uniformly by {(dilation - 1) * 100:.2f} % into the limits ({check})"
     return CorridorSolution(
         traj,
-        T.copy(),
+        T * dilation,
         budget,
         jb,
         ab,
@@ -279,8 +284,55 @@ def solve_corridor(
         iterations,
         time.perf_counter() - t0,
         bool(res.success),
-        str(res.message),
+        message,
+        dilation,
     )
+
+
+MAX_DILATION = 1.2
+"""The most a result that breaks a dynamic limit is slowed uniformly to keep it
+(``_least_dilation``); beyond, the solve failed and says so."""
+
+
+def _dilated(
+    problem: CorridorProblem, T: np.ndarray, c: np.ndarray, constants: tuple, f: float
+) -> tuple[PiecewisePolynomial, np.ndarray]:
+    """The pieces (real-time coefficients c (S, 8, 3), durations T (S,) s) flown f times
+    slower, p(t / f), and the tracking budget (S,) m they then keep (``corridor_penalty``)."""
+    k = np.arange(DEGREE + 1, dtype=float)
+    cf = np.ascontiguousarray(c / f ** k[None, :, None])
+    Tf = T * f
+    coeffs = np.zeros((problem.pieces, DEGREE + 1, 4))
+    coeffs[:, :, :3] = cf
+    traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(Tf)]), coeffs)
+    budget = corridor_penalty(cf.reshape(-1, 3), Tf, *constants, 0.0, SMOOTH_MAX)[3]
+    return traj, budget
+
+
+def _least_dilation(
+    problem: CorridorProblem, T: np.ndarray, c: np.ndarray, constants: tuple, most: float
+) -> float | None:
+    """The least uniform slow-down f in (1, most] (to 1e-4) under which the pieces keep
+    every constraint of ``check_solution`` and the problem's duration bounds, or None. Slowing by f scales velocity by
+    1/f, acceleration by 1/f^2 and jerk by 1/f^3: the thrust a + g moves along the segment
+    towards g, which lies inside the thrust ball, the tilt cone and above the vertical-thrust
+    floor, and each of these sets is convex, so once a slower flight keeps them every slower
+    one does; speed, jerk and the budget (which grows with |jerk| and |a|) only shrink, and
+    the geometry stays. Feasibility is monotone in f, so bisection finds the least f. A
+    penalty method stops with what its finite weight leaves of a violation; this keeps the
+    result within the limits by construction, where a last-digit change in the libraries
+    under it would otherwise turn 1 % of excess into a failure."""
+
+    def feasible(f: float) -> bool:
+        return not check_solution(problem, *_dilated(problem, T, c, constants, f))
+
+    lo, hi = 1.0, min(most, float(np.min(problem.duration_bounds[1] / T)))
+    if hi <= lo or not feasible(hi):
+        return None
+    while hi - lo > 1e-4:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi
 
 
 def _derivative_points(traj: PiecewisePolynomial, k: int) -> np.ndarray:

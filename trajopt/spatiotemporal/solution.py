@@ -23,6 +23,9 @@ class CorridorSolution:
         converged: whether L-BFGS-B reported convergence at the last weight; message: what
             it said. An unconverged solution is still checked (feasible) but may be far
             from the optimum.
+        dilation: the uniform slow-down (>= 1) that brought an optimiser's result which
+            broke a dynamic limit back within it (1: none was needed; the message says
+            what it broke).
     """
 
     trajectory: PiecewisePolynomial
@@ -35,6 +38,7 @@ class CorridorSolution:
     solve_time: float
     converged: bool = False
     message: str = ""
+    dilation: float = 1.0
 
     def summary(self) -> dict:
         """JSON-ready figures."""
@@ -46,6 +50,7 @@ class CorridorSolution:
             "solve_time": self.solve_time,
             "converged": self.converged,
             "message": self.message,
+            "dilation": self.dilation,
             "max_budget": float(self.budget.max()),
             "min_budget": float(self.budget.min()),
         }
