@@ -276,7 +276,7 @@ class FirmwarePlanner:
 
     Args:
         rows: (S, 33) Crazyflie rows (duration, then x, y, z, yaw coefficients, ascending
-            powers of the piece's local time; ``trajopt.exports.crazyflie_rows``).
+            powers of the piece's local time; ``trajopt.trajectory_files.crazyflie_rows``).
     """
 
     def __init__(self, rows: np.ndarray) -> None:

@@ -228,11 +228,12 @@ class Plant(Protocol):
     ) -> tuple[np.ndarray, bool]: ...
 
 
-def _onboard_rows(trajectory: Any) -> tuple[np.ndarray, int]:
+def upload_rows(trajectory: Any) -> tuple[np.ndarray, int]:
     """Crazyflie rows of the trajectory to upload (refit to fit the memory when needed) and
-    the number of pieces of the original."""
+    the number of pieces of the original; ``ExportRefused`` when no refit fits."""
     from quadlab.trajopt import PiecewisePolynomial
-    from quadlab.trajopt.exports import crazyflie_rows, fit_crazyflie
+    from quadlab.trajopt.exports import fit_crazyflie
+    from quadlab.trajopt.trajectory_files import crazyflie_rows
 
     if not isinstance(trajectory, PiecewisePolynomial):
         raise ControlError("the onboard loop flies a PiecewisePolynomial (uploaded as pieces)")
@@ -280,7 +281,7 @@ def _fly_firmware(
     fc = FirmwareController(setup.controller if onboard else setup.firmware_controller, model)
     hl_every = round(FIRMWARE_RATE / HL_COMMANDER_RATE)
     if onboard:
-        rows, original = _onboard_rows(trajectory)
+        rows, original = upload_rows(trajectory)
         planner = FirmwarePlanner(rows)
         planner.start(0.0)
         info.update(uploaded_pieces=len(rows), trajectory_pieces=original)

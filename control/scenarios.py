@@ -170,6 +170,15 @@ class ScenarioSpec:
         if not (isinstance(self.samples, int) and self.samples >= 0):
             raise ControlError(f"scenarios.samples: expected an integer >= 0, got {self.samples}")
 
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready fields (``from_dict`` reads them back)."""
+        return {
+            f.name: list(getattr(self, f.name))
+            if isinstance(getattr(self, f.name), tuple)
+            else getattr(self, f.name)
+            for f in fields(self)
+        }
+
     @classmethod
     def from_dict(cls, doc: Any, source: str = "<scenarios>") -> ScenarioSpec:
         """From a JSON object whose keys are the fields; a typo is named."""
@@ -241,11 +250,17 @@ def _replace(s: Scenario, changes: dict) -> Scenario:
     return Scenario(**{**{f.name: getattr(s, f.name) for f in fields(s)}, **changes})
 
 
+NOT_UPLOADABLE = "not-uploadable"
+"""The status of an onboard scenario whose trajectory the Crazyflie cannot hold (no refit
+into its memory within the fit tolerance): not flown, failed, its ``reason`` says why."""
+
+
 @dataclass(frozen=True, eq=False)
 class ScenarioResult:
-    """A scenario's flight: status, flight time (s, nan if none), exact flown clearance (m),
-    whether it stayed inside the room and reached the goal, and the flown samples (``t``
-    (N,) s, ``positions`` (N, 3) m) for locating a shortfall."""
+    """A scenario's flight: status, flight time (s, nan if none), exact flown clearance (m;
+    nan if not flown), whether it stayed inside the room and reached the goal, the flown
+    samples (``t`` (N,) s, ``positions`` (N, 3) m) for locating a shortfall, and why a
+    scenario that could not be flown was not (``reason``, e.g. NOT_UPLOADABLE's)."""
 
     scenario: Scenario
     status: str
@@ -255,6 +270,7 @@ class ScenarioResult:
     reached_goal: bool
     t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    reason: str = ""
 
     def keeps(self, margin: float) -> bool:
         """Completed, at the goal, inside the room and at least ``margin`` m from obstacles."""
@@ -299,6 +315,8 @@ class Certificate:
     margin: float
     results: list[ScenarioResult] = field(default_factory=list)
     world: World | None = None
+    spec: ScenarioSpec | None = None
+    vehicle: VehicleParams | None = None
 
     @property
     def flight_ready(self) -> bool:
@@ -307,8 +325,39 @@ class Certificate:
 
     @property
     def worst(self) -> ScenarioResult:
-        """A failing scenario if any (the closest), else the one with the least clearance."""
-        return min(self.results, key=lambda r: (r.keeps(self.margin), r.min_clearance))
+        """A failing scenario if any (the closest; one not flown first), else the one with
+        the least clearance."""
+
+        def key(r: ScenarioResult) -> tuple[bool, float]:
+            c = r.min_clearance
+            return r.keeps(self.margin), -np.inf if np.isnan(c) else c
+
+        return min(self.results, key=key)
+
+    def record(self) -> dict[str, Any]:
+        """What a trajectory file certified by this records (JSON-ready): the verdict, the
+        scenario set (``spec``, its setups first), the margin, the vehicle the set was
+        flown with, the worst scenario and its clearance, and quadlab's version."""
+        from quadlab.maps.version import quadlab_version
+
+        w = self.worst
+        vehicle = self.vehicle or CRAZYFLIE
+        return {
+            "flight_ready": self.flight_ready,
+            "setups": None if self.spec is None else list(self.spec.setups),
+            "scenario_set": None if self.spec is None else self.spec.as_dict(),
+            "scenarios": len(self.results),
+            "margin": self.margin,
+            "vehicle": {"name": vehicle.name, "mass": vehicle.mass},
+            "map": None if self.world is None else self.world.name,
+            "worst": {
+                "scenario": w.scenario.label,
+                "status": w.status,
+                "min_clearance": None if np.isnan(w.min_clearance) else w.min_clearance,
+                "reason": w.reason,
+            },
+            "quadlab": quadlab_version(),
+        }
 
     def worst_slack(self) -> float:
         """m: the least any flown sample of any scenario keeps beyond the margin from the
@@ -399,6 +448,7 @@ class Certificate:
                 "inside_room": r.inside_room,
                 "reached_goal": r.reached_goal,
                 "keeps_margin": r.keeps(self.margin),
+                "reason": r.reason,
             }
 
         return {
@@ -433,8 +483,13 @@ def certify(
     g = None if goal is None else np.asarray(goal, dtype=float)
     if g is not None and (g.shape != (3,) or not np.all(np.isfinite(g))):
         raise ControlError(f"goal must be 3 finite numbers (m), got {np.asarray(goal).tolist()}")
-    scen = (spec or ScenarioSpec()).scenarios()
-    logs = simulate_batch([s.job(trajectory, world, model) for s in scen], processes=processes)
+    spec = spec or ScenarioSpec()
+    scen = spec.scenarios()
+    refused = _not_uploadable(trajectory, scen)
+    flown = [s for s in scen if not (refused and FlightSetup.parse(s.setup).loop == "onboard")]
+    logs = iter(
+        simulate_batch([s.job(trajectory, world, model) for s in flown], processes=processes)
+    )
 
     def reached(log: Any) -> bool:
         if g is None or not len(log.positions):
@@ -443,8 +498,11 @@ def certify(
             np.linalg.norm(log.positions[-1] - g) <= GOAL_TOLERANCE
         )
 
-    results = [
-        ScenarioResult(
+    def result(s: Scenario) -> ScenarioResult:
+        if refused and FlightSetup.parse(s.setup).loop == "onboard":
+            return ScenarioResult(s, NOT_UPLOADABLE, np.nan, np.nan, True, False, reason=refused)
+        log = next(logs)
+        return ScenarioResult(
             s,
             log.status,
             log.flight_time,
@@ -454,6 +512,22 @@ def certify(
             log.t,
             log.positions,
         )
-        for s, log in zip(scen, logs, strict=True)
-    ]
-    return Certificate(margin, results, world)
+
+    results = [result(s) for s in scen]
+    return Certificate(margin, results, world, spec, model)
+
+
+def _not_uploadable(trajectory: Any, scenarios: list[Scenario]) -> str:
+    """Why the onboard scenarios cannot fly ``trajectory`` (the Crazyflie cannot hold it:
+    ``loops.upload_rows`` refuses it), or '' when they can or there are none. The refusal
+    is the trajectory's, so the other loops still fly and the certificate names it."""
+    from quadlab.control.loops import upload_rows
+    from quadlab.trajopt import ExportRefused
+
+    if not any(FlightSetup.parse(s.setup).loop == "onboard" for s in scenarios):
+        return ""
+    try:
+        upload_rows(trajectory)
+    except ExportRefused as exc:
+        return f"cannot be uploaded: {exc}"
+    return ""

@@ -47,7 +47,7 @@ from quadlab.control.hover import hover_range
 from quadlab.control.scenarios import Certificate, ScenarioResult, ScenarioSpec, certify
 from quadlab.control.simulator import GOAL_TOLERANCE, FlightLog
 from quadlab.control.vehicle import CRAZYFLIE
-from quadlab.maps import World
+from quadlab.maps import NoSolutionError, World
 from quadlab.planners import NoPathError, PlanningError, PlanResult, plan
 from quadlab.planners.endpoints import hover_clearance, hover_point
 from quadlab.trajopt import SolverError, TrajoptError
@@ -79,7 +79,7 @@ MAX_BOXES = 31
 corridor's boxes along the path and up to two around its ends."""
 
 
-class NotFlightReadyError(TrajoptError):
+class NotFlightReadyError(NoSolutionError):
     """The certify-and-tighten rounds ended without a flight-ready trajectory."""
 
 
@@ -441,7 +441,7 @@ def _refined(
         )
         try:
             sol, cert, _ = one_round(mid)
-        except (TrajoptError, SolverError):
+        except (TrajoptError, SolverError, NotFlightReadyError):
             break
         f = cert.worst_slack()
         if cert.flight_ready:

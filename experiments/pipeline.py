@@ -63,6 +63,21 @@ class TrajectoryResult:
     options: dict = field(default_factory=dict)
     limits: DynamicLimits = AGGRESSIVE_LIMITS
 
+    def record(self) -> dict:
+        """What a file of this trajectory records (``trajopt.trajectory_files``): quadlab's
+        version, the kind, planner and margin, and the certificate of a flight-ready one
+        (``control.scenarios.Certificate.record``; None for the other kinds)."""
+        from quadlab.maps.version import quadlab_version
+
+        return {
+            "quadlab": quadlab_version(),
+            "kind": self.kind,
+            "planner": self.plan.method,
+            "margin": self.check.margin,
+            "keeps_margin": self.check.ok,
+            "certificate": self.options.get("certificate"),
+        }
+
     def summary(self) -> dict:
         """JSON-ready summary (duration, segments, generation time, peak speed, clearance;
         for the smooth kinds also the time-optimal bound along the path under ``limits``'
@@ -233,7 +248,11 @@ def flight_ready_result(
     )
     traj = fr.solution.trajectory
     t0 = time.perf_counter()
-    options = {**fr.summary(), "scenario_setups": list(setups)}
+    options = {
+        **fr.summary(),
+        "scenario_setups": list(setups),
+        "certificate": fr.certificate.record(),
+    }
     problem = PointMassProblem(
         fr.boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), limits.thrust_accel
     )

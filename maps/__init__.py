@@ -1,7 +1,7 @@
 """quadlab.maps: the world model, map files, occupancy grids and the collision layer."""
 
 from quadlab.maps.collision import CollisionChecker, MarginCheck, check_path, check_samples
-from quadlab.maps.errors import CollisionError, MapError, QuadlabError
+from quadlab.maps.errors import CollisionError, MapError, NoSolutionError, QuadlabError
 from quadlab.maps.io import bundled_names, load_world, world_from_dict, world_from_json
 from quadlab.maps.occupancy import OccupancyGrid
 from quadlab.maps.plotting import plot_world
@@ -13,6 +13,7 @@ __all__ = [
     "CollisionError",
     "MapError",
     "MarginCheck",
+    "NoSolutionError",
     "OccupancyGrid",
     "QuadlabError",
     "World",

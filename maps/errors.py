@@ -1,7 +1,8 @@
 """The exception hierarchy of quadlab.
 
 Every error quadlab raises on bad input derives from :class:`QuadlabError`, so a script or
-the command line can catch one type. Later packages (planners, trajopt, control,
+the command line can catch one type; a well-formed request without an answer raises a
+:class:`NoSolutionError` (also a QuadlabError), which the command line tells apart. Later packages (planners, trajopt, control,
 experiments) add subclasses of their own; they live here because ``quadlab.maps`` is the
 leftmost package of the data flow and every other package may import it.
 """
@@ -11,6 +12,12 @@ from __future__ import annotations
 
 class QuadlabError(Exception):
     """Base class of every error quadlab raises for bad input or an impossible request."""
+
+
+class NoSolutionError(QuadlabError):
+    """A well-formed request without a (safe) answer: no path, an optimiser that did not
+    converge, a trajectory that is not flight-ready or that cannot be exported safely. Not
+    bad input: the command line exits 1 on it, and 2 on every other QuadlabError."""
 
 
 class MapError(QuadlabError, ValueError):

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from quadlab.maps.errors import QuadlabError
+from quadlab.maps.errors import NoSolutionError, QuadlabError
 
 
 class PlanningError(QuadlabError, ValueError):
     """A planning request that is malformed (bad endpoint, resolution, margin or method)."""
 
 
-class NoPathError(QuadlabError):
+class NoPathError(NoSolutionError):
     """A well-formed request without a solution: the goal is unreachable, or time ran out.
 
     Attributes:

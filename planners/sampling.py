@@ -11,7 +11,6 @@ from quadlab.planners.errors import NoPathError, PlanningError
 from quadlab.planners.ompl_adapter import OMPL_PLANNERS, OmplQuery, solve, solve_isolated
 from quadlab.planners.result import PlanResult, polyline_length, verified_path
 
-
 THREADED = ("prmstar",)
 """Planners that sample in a thread of their own (OMPL's PRM family): a work budget cannot
 make them reproducible, and OMPL's Python termination condition deadlocks with it."""

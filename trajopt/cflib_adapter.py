@@ -7,8 +7,8 @@ from __future__ import annotations
 from typing import Any
 
 from quadlab.trajopt.errors import ExportError
-from quadlab.trajopt.exports import CRAZYFLIE_PIECE_BYTES, crazyflie_rows
 from quadlab.trajopt.trajectory import PiecewisePolynomial
+from quadlab.trajopt.trajectory_files import CRAZYFLIE_PIECE_BYTES, crazyflie_rows
 
 
 def upload_trajectory(

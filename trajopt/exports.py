@@ -1,178 +1,29 @@
-"""Exports for the lab: the exchange CSV and the Crazyflie high-level-commander format.
+"""The Crazyflie export: a trajectory refit into the Crazyflie's trajectory memory and
+re-checked before it is written (the file formats are ``trajectory_files``).
 
-Crazyflie format (Crazyswarm's and cflib's ``Poly4D``): a header line, then one row per
-piece: ``duration, x^0..x^7, y^0..y^7, z^0..z^7, yaw^0..yaw^7`` in ascending powers of the
-time since the piece's start. The firmware keeps uncompressed pieces as 33 float32 values
-(132 bytes, cflib's ``Poly4D.pack``) in a trajectory memory of 4096 bytes, so at most 31
-pieces fit. ``fit_crazyflie`` refits a longer trajectory into at most 31 degree-7 pieces
-(least squares through it, continuous to the jerk, the ends held exactly) and reports the
-largest position error; ``crazyflie_rows`` refuses what does not fit.
+``fit_crazyflie`` refits a longer trajectory into at most 31 degree-7 pieces (least squares
+through it, continuous to the jerk, the ends held exactly) and reports the largest position
+error; ``crazyflie_export`` re-checks the pieces against the margin and the limits.
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from quadlab.maps import World
 from quadlab.trajopt.basis import derivative_rows
-from quadlab.trajopt.errors import ExportError
+from quadlab.trajopt.errors import ExportError, ExportRefused
 from quadlab.trajopt.limits import DynamicLimits
 from quadlab.trajopt.trajectory import PiecewisePolynomial
-
-CSV_HEADER = "t,x,y,z,vx,vy,vz,ax,ay,az,jx,jy,jz,sx,sy,sz,yaw,yaw_rate"
-CRAZYFLIE_MEMORY_BYTES = 4096
-"""Size of the Crazyflie's trajectory memory (firmware default, as cflib reports it)."""
-CRAZYFLIE_PIECE_BYTES = 132
-"""One uncompressed piece: 8 float32 coefficients for x, y, z, yaw plus a float32 duration."""
-CRAZYFLIE_MAX_PIECES = CRAZYFLIE_MEMORY_BYTES // CRAZYFLIE_PIECE_BYTES  # 31
-CRAZYFLIE_DEGREE = 7
-
-
-def write_csv(traj: PiecewisePolynomial, path: str | Path, rate: float = 100.0) -> int:
-    """Write uniform samples at ``rate`` Hz (>= 100) from t = 0 to the end, ending at rest.
-
-    Returns:
-        Number of rows written.
-    """
-    if not rate >= 100.0:
-        raise ExportError(f"the exchange CSV needs 100 Hz or more, got {rate}")
-    s = traj.sample(rate)
-    table = np.column_stack([s.t, s.pos, s.vel, s.acc, s.jerk, s.snap, s.yaw, s.yaw_rate])
-    np.savetxt(path, table, delimiter=",", header=CSV_HEADER, comments="", fmt="%.9g")
-    return len(table)
-
-
-def read_csv(path: str | Path) -> np.ndarray:
-    """(N, 18) table of an exchange CSV (checks the header and that every value is a finite
-    number)."""
-    path = Path(path)
-    header = _header(path)
-    if header != CSV_HEADER:
-        raise ExportError(f"{path}: not an exchange CSV (header {header!r})")
-    return _table(path, len(CSV_HEADER.split(",")), "exchange CSV")
-
-
-def crazyflie_rows(traj: PiecewisePolynomial) -> np.ndarray:
-    """(S, 33) rows of the Crazyflie format, refusing trajectories that do not fit."""
-    if traj.degree > CRAZYFLIE_DEGREE:
-        raise ExportError(f"degree {traj.degree} exceeds the Crazyflie's {CRAZYFLIE_DEGREE}")
-    if traj.num_segments > CRAZYFLIE_MAX_PIECES:
-        raise ExportError(
-            f"{traj.num_segments} pieces do not fit the Crazyflie's trajectory memory "
-            f"({CRAZYFLIE_MEMORY_BYTES} bytes, {CRAZYFLIE_PIECE_BYTES} bytes a piece: at most "
-            f"{CRAZYFLIE_MAX_PIECES}); shortcut the path or fly minimum snap through fewer waypoints"
-        )
-    c = np.zeros((traj.num_segments, CRAZYFLIE_DEGREE + 1, 4))
-    c[:, : traj.degree + 1, :] = traj.coeffs
-    rows = np.column_stack([traj.durations] + [c[:, :, a] for a in range(4)])
-    return rows
-
-
-def crazyflie_header() -> str:
-    """The header line: duration, then x^0..x^7, y^0.., z^0.., yaw^0.."""
-    names = ["duration"] + [f"{a}^{n}" for a in ("x", "y", "z", "yaw") for n in range(8)]
-    return ",".join(names)
-
-
-def write_crazyflie(traj: PiecewisePolynomial, path: str | Path) -> int:
-    """Write the Crazyflie format; returns the number of pieces."""
-    rows = crazyflie_rows(traj)
-    np.savetxt(path, rows, delimiter=",", header=crazyflie_header(), comments="", fmt="%.9g")
-    return len(rows)
-
-
-def _header(path: Path) -> str:
-    try:
-        with open(path, encoding="utf-8") as f:
-            return f.readline().strip()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ExportError(f"{path}: cannot read ({exc})") from None
-
-
-def _table(path: Path, columns: int, what: str) -> np.ndarray:
-    """The numeric rows below the header, checked: ``columns`` finite numbers each."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # an empty table: said below
-            rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except ValueError as exc:
-        raise ExportError(f"{path}: not a {what}: {exc}") from None
-    if rows.size == 0:
-        raise ExportError(f"{path}: no rows below the header")
-    if rows.shape[1] != columns:
-        raise ExportError(f"{path}: expected {columns} columns, got {rows.shape[1]}")
-    bad = np.argwhere(~np.isfinite(rows))
-    if len(bad):
-        r, c = bad[0]
-        raise ExportError(f"{path}: row {r + 2}, column {c + 1} is not a finite number")
-    return rows
-
-
-def read_crazyflie(path: str | Path) -> PiecewisePolynomial:
-    """Read a Crazyflie-format file back into a PiecewisePolynomial (rows checked: 33
-    finite numbers, positive durations)."""
-    path = Path(path)
-    rows = _table(path, 33, "Crazyflie piece file")
-    bad = np.nonzero(rows[:, 0] <= 0)[0]
-    if len(bad):
-        raise ExportError(
-            f"{path}: row {bad[0] + 2} has duration {rows[bad[0], 0]:g} s (expected > 0)"
-        )
-    coeffs = np.stack([rows[:, 1 + 8 * a : 9 + 8 * a] for a in range(4)], axis=-1)
-    return PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(rows[:, 0])]), coeffs)
-
-
-def from_samples(table: np.ndarray) -> PiecewisePolynomial:
-    """The trajectory through exchange-CSV samples (N, 18) (``write_csv``'s columns): one
-    quintic Hermite piece per sample interval, exact in position, velocity and acceleration
-    at every sample (yaw: cubic Hermite in yaw and its rate)."""
-    t = table[:, 0]
-    if len(t) < 2 or t[0] != 0.0 or np.any(np.diff(t) <= 0):
-        raise ExportError("exchange samples: times must start at 0 and increase strictly")
-    h = np.diff(t)[:, None]
-    pos, vel, acc = table[:, 1:4], table[:, 4:7], table[:, 7:10]
-    p0, p1, v0, v1, a0, a1 = pos[:-1], pos[1:], vel[:-1], vel[1:], acc[:-1], acc[1:]
-    c = np.zeros((len(h), 6, 4))
-    c[:, 0, :3] = p0
-    c[:, 1, :3] = v0
-    c[:, 2, :3] = a0 / 2
-    d = p1 - p0 - v0 * h - a0 * h**2 / 2
-    e = v1 - v0 - a0 * h
-    f = a1 - a0
-    c[:, 3, :3] = (10 * d - 4 * e * h + f * h**2 / 2) / h**3
-    c[:, 4, :3] = (-15 * d + 7 * e * h - f * h**2) / h**4
-    c[:, 5, :3] = (6 * d - 3 * e * h + f * h**2 / 2) / h**5
-    y, yr = table[:, 16], table[:, 17]
-    hh = h[:, 0]
-    c[:, 0, 3] = y[:-1]
-    c[:, 1, 3] = yr[:-1]
-    c[:, 2, 3] = (3 * (y[1:] - y[:-1]) - (2 * yr[:-1] + yr[1:]) * hh) / hh**2
-    c[:, 3, 3] = (-2 * (y[1:] - y[:-1]) + (yr[:-1] + yr[1:]) * hh) / hh**3
-    return PiecewisePolynomial(t, c)
-
-
-def read_trajectory(path: str | Path) -> PiecewisePolynomial:
-    """A trajectory file made elsewhere, told by its header: an exchange CSV (``write_csv``:
-    through its samples, ``from_samples``) or a Crazyflie piece file (Crazyswarm's header,
-    any case)."""
-    path = Path(path)
-    header = _header(path)
-    if header == CSV_HEADER:
-        table = read_csv(path)
-        try:
-            return from_samples(table)
-        except ExportError as exc:  # the samples' times: name the file
-            raise ExportError(f"{path}: {exc}") from None
-    if header.replace(" ", "").lower() == crazyflie_header().lower():
-        return read_crazyflie(path)
-    raise ExportError(
-        f"{path}: neither an exchange CSV (header {CSV_HEADER!r}) nor a Crazyflie piece file "
-        f"(header {crazyflie_header()[:24]}...), got {header[:40]!r}"
-    )
-
+from quadlab.trajopt.trajectory_files import (
+    CRAZYFLIE_DEGREE,
+    CRAZYFLIE_MAX_PIECES,
+    CRAZYFLIE_MEMORY_BYTES,
+    CRAZYFLIE_PIECE_BYTES,
+    write_crazyflie,
+)
 
 FIT_TOLERANCE = 0.01
 """m: the largest position error a refit may have against the trajectory it replaces."""
@@ -283,7 +134,8 @@ def fit_crazyflie(
     piece of length h grows as h^8 times the eighth derivative), and the best round is kept.
 
     Raises:
-        ExportError: the best fit is farther than ``tolerance`` from the trajectory.
+        ExportRefused: the best fit is farther than ``tolerance`` from the trajectory.
+        ExportError: bad ``max_pieces`` or ``tolerance``.
     """
     if not (isinstance(max_pieces, int) and 1 <= max_pieces <= CRAZYFLIE_MAX_PIECES):
         raise ExportError(
@@ -314,7 +166,7 @@ def fit_crazyflie(
         breaks[0], breaks[-1] = 0.0, T
     err, fit = best
     if err > tolerance:
-        raise ExportError(
+        raise ExportRefused(
             f"no {max_pieces} degree-{CRAZYFLIE_DEGREE} pieces stay within {tolerance:g} m of "
             f"the {T:.2f} s trajectory ({traj.num_segments} pieces): the best fit is off by "
             f"{err:.4f} m; fly it offboard or shorten it"
@@ -328,14 +180,15 @@ def crazyflie_export(
     margin: float,
     limits: DynamicLimits,
     path: str | Path | None = None,
+    record: dict | None = None,
 ) -> CrazyflieFit:
     """``fit_crazyflie`` with the result re-checked: the pieces keep ``margin`` (m) by the
     margin rule (``verify_trajectory``) and ``limits`` (``check_limits``); written to
-    ``path`` (Crazyflie format) when given.
+    ``path`` (Crazyflie format, with ``record`` beside it) when given.
 
     Raises:
-        ExportError: no fit within FIT_TOLERANCE, or the fitted pieces break the margin or
-            a limit (nothing is written then).
+        ExportRefused: no fit within FIT_TOLERANCE, or the fitted pieces break the margin
+            or a limit (nothing is written then).
     """
     from quadlab.trajopt.limits import check_limits
     from quadlab.trajopt.verify import verify_trajectory
@@ -343,17 +196,17 @@ def crazyflie_export(
     fit = fit_crazyflie(traj)
     check = verify_trajectory(world, fit.trajectory, margin)
     if not check.ok:
-        raise ExportError(
+        raise ExportRefused(
             f"the Crazyflie pieces come within {check.min_clearance:.3f} m of an obstacle or "
             f"leave the room (margin {margin:g} m, fit error {fit.max_error:.4f} m)"
         )
     rep = check_limits(fit.trajectory, limits)
     if not rep.ok:
-        raise ExportError(f"the Crazyflie pieces break a limit: {'; '.join(rep.violations)}")
+        raise ExportRefused(f"the Crazyflie pieces break a limit: {'; '.join(rep.violations)}")
     fit = replace(
         fit,
         checks={"min_clearance": check.min_clearance, "keeps_margin": True, "within_limits": True},
     )
     if path is not None:
-        write_crazyflie(fit.trajectory, path)
+        write_crazyflie(fit.trajectory, path, record)
     return fit

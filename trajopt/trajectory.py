@@ -113,6 +113,17 @@ class PiecewisePolynomial:
         """Polynomial degree D."""
         return self.coeffs.shape[1] - 1
 
+    def translated(self, offset: np.ndarray) -> PiecewisePolynomial:
+        """The same trajectory moved by ``offset`` (3,) m (yaw unchanged): what the
+        firmware's high-level commander flies for a trajectory started with
+        ``relative=True``, the pieces shifted to begin where the vehicle is."""
+        d = np.asarray(offset, dtype=float)
+        if d.shape != (3,) or not np.all(np.isfinite(d)):
+            raise TrajoptError(f"offset: expected 3 finite numbers (m), got {d.tolist()}")
+        c = np.array(self.coeffs)
+        c[:, 0, :3] += d
+        return PiecewisePolynomial(self.breaks, c)
+
     def _derivative_coeffs(self, order: int) -> np.ndarray:
         cache = self._dcache  # type: ignore[attr-defined]
         if order not in cache:

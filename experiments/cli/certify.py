@@ -8,7 +8,9 @@ import argparse
 
 from quadlab.experiments.cli.plan import (
     add_planner_options,
+    add_relative_option,
     add_trajectory_options,
+    read_trajectory_file,
     trajectory_from_args,
 )
 from quadlab.experiments.results import strict_json
@@ -23,14 +25,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_planner_options(p)
     add_trajectory_options(p)
-    p.add_argument("--trajectory", default=None, metavar="FILE", help="certify this file instead")
+    p.add_argument(
+        "--trajectory",
+        default=None,
+        metavar="FILE",
+        help="certify this file instead (an exchange CSV or Crazyflie pieces, any of the "
+        "variants Crazyswarm and uav_trajectories write); by default across the scenario set "
+        "the file records it was certified for, when it records one",
+    )
+    add_relative_option(p)
     p.add_argument(
         "--scenarios",
         default=None,
         metavar="FILE",
         help="JSON object of scenario ranges (control.scenarios.ScenarioSpec fields); default: "
-        "the lab's loops (report direct, and the firmware's onboard:mellinger and "
-        "offboard:report when installed)",
+        "the set a --trajectory file records, else the lab's loops (report direct, and the "
+        "firmware's onboard:mellinger and offboard:report when installed); --trackable-by "
+        "names the setups of either",
     )
     p.add_argument("--jobs", type=int, default=2, help="worker processes")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -38,22 +49,32 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _certify(args: argparse.Namespace) -> int:
-    from quadlab.control.scenarios import ScenarioSpec, certify
+    from dataclasses import replace
+
+    from quadlab.control.scenarios import ScenarioSpec, certify, parse_setups
     from quadlab.maps import load_world
-    from quadlab.trajopt.exports import read_trajectory
 
     if args.jobs < 1:
         from quadlab.experiments.cli import UsageError
 
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    spec = ScenarioSpec.load(args.scenarios) if args.scenarios else ScenarioSpec()
+    recorded = None
     if args.trajectory:
-        world, traj = load_world(args.map), read_trajectory(args.trajectory)
+        world = load_world(args.map)
+        traj, record = read_trajectory_file(args, world)
+        recorded = recorded_spec(record, args.trajectory)
     else:
         world, res = trajectory_from_args(args)
         traj = res.trajectory
+    if args.scenarios:
+        spec = ScenarioSpec.load(args.scenarios)
+    else:
+        spec = recorded or ScenarioSpec()
+    named = parse_setups(args.trackable_by) if args.trackable_by is not None else ()
+    if named:  # ('none' optimises uncertified and leaves the set as it is)
+        spec = replace(spec, setups=named)
     cert = certify(traj, world, spec, args.margin, processes=args.jobs)
-    doc = cert.as_dict()
+    doc = {**cert.as_dict(), "setups": list(spec.setups), "set_from": _source(args, recorded)}
     if args.json:
         print(strict_json(doc))
     else:
@@ -61,14 +82,35 @@ def _certify(args: argparse.Namespace) -> int:
             print(
                 f"{'ok  ' if r['keeps_margin'] else 'FAIL'} {r['status']:9s} "
                 f"{r['min_clearance']:6.3f} m  {'in room' if r['inside_room'] else 'LEFT ROOM'}  "
-                f"{r['scenario']}"
+                f"{r['scenario']}" + (f"  ({r['reason']})" if r["reason"] else "")
             )
         w = doc["worst"]
         print(
             f"{world.name}: {'flight-ready' if doc['flight_ready'] else 'NOT flight-ready'} over "
-            f"{doc['scenarios']} scenarios at {args.margin:g} m; worst: {w['scenario']} "
-            f"({w['status']}, {w['min_clearance']:.3f} m"
-            + ("" if w["inside_room"] else ", left the room")
-            + ")"
+            f"{doc['scenarios']} scenarios of {', '.join(spec.setups)} ({doc['set_from']}) at "
+            f"{args.margin:g} m; worst: {w['scenario']} ({w['status']}, "
+            f"{w['min_clearance']:.3f} m" + ("" if w["inside_room"] else ", left the room") + ")"
         )
     return 0 if doc["flight_ready"] else 1
+
+
+def recorded_spec(record: dict | None, source: str):
+    """The ScenarioSpec a trajectory file's record says it was certified across, or None."""
+    from quadlab.control.scenarios import ScenarioSpec
+
+    cert = (record or {}).get("certificate")
+    if not isinstance(cert, dict) or not isinstance(cert.get("scenario_set"), dict):
+        return None
+    return ScenarioSpec.from_dict(cert["scenario_set"], f"{source}: the recorded scenario set")
+
+
+def _source(args: argparse.Namespace, recorded) -> str:
+    """Where the set came from, in words."""
+    if args.scenarios:
+        where = args.scenarios
+    elif recorded is not None:
+        where = "the set the file records"
+    else:
+        where = "the default set"
+    named = args.trackable_by is not None and args.trackable_by.strip().lower() != "none"
+    return where + (", setups from --trackable-by" if named else "")

@@ -6,7 +6,11 @@ commander pieces, refit into the Crazyflie's memory when longer, re-checked agai
 margin and limits), ``flight.png`` and ``export.json`` with the settings, margins, limits,
 software versions and the simulated flights in every loop it was flown in (the direct loop,
 and with the firmware bindings the lab's onboard and offboard loops), so the lab can tell
-later exactly what it flew.
+later exactly what it flew. Every file records what the trajectory is (``TrajectoryResult
+.record``: the certificate of a flight-ready one, its scenario set, margin, vehicle, worst
+scenario and quadlab's version; a file exported with --trajectory keeps its own record): the
+CSV above its header, the Crazyflie file in ``crazyflie.quadlab.json``, export.json under
+``certificate`` and ``record``.
 """
 
 from __future__ import annotations
@@ -21,7 +25,9 @@ from pathlib import Path
 
 from quadlab.experiments.cli.plan import (
     add_planner_options,
+    add_relative_option,
     add_trajectory_options,
+    read_trajectory_file,
     trackable_names,
     trajectory_from_args,
 )
@@ -67,6 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="FILE",
         help="export this trajectory file (exchange CSV or Crazyflie pieces) instead",
     )
+    add_relative_option(p)
     add_trajectory_options(p, kind=False)
     p.add_argument("--out", required=True, help="folder to write")
     p.set_defaults(func=_export)
@@ -83,9 +90,11 @@ def _export(args: argparse.Namespace) -> int:
     from quadlab.experiments.figures import flight_figure
     from quadlab.experiments.pipeline import loop_limits
     from quadlab.maps import load_world
-    from quadlab.trajopt import ExportError
-    from quadlab.trajopt.exports import crazyflie_export, read_trajectory, write_csv
+    from quadlab.maps.version import quadlab_version
+    from quadlab.trajopt import ExportRefused
+    from quadlab.trajopt.exports import crazyflie_export
     from quadlab.trajopt.limits import check_limits
+    from quadlab.trajopt.trajectory_files import write_csv
     from quadlab.trajopt.verify import verify_trajectory
 
     out = Path(args.out)
@@ -93,7 +102,7 @@ def _export(args: argparse.Namespace) -> int:
     setups = tracking_controllers(loops)
     if args.trajectory:  # a file made elsewhere: exported and flown as it is
         world = load_world(args.map)
-        traj = read_trajectory(args.trajectory)
+        traj, record = read_trajectory_file(args, world)
         limits = loop_limits(loops)
         check = verify_trajectory(world, traj, args.margin)
         kind, planner, path, plan_margin = "file", None, traj.evaluate(traj.breaks), None
@@ -107,6 +116,9 @@ def _export(args: argparse.Namespace) -> int:
             "keeps_margin": check.ok,
         }
         trackable: tuple[str, ...] = ()
+        # the file's own record travels with it (what it was certified for, by whom)
+        record = record or {"quadlab": None, "kind": "file", "certificate": None}
+        record = {**record, "exported_by": quadlab_version(), "source_file": args.trajectory}
     else:
         optimized = args.kind in ("min-snap-optimized", "min-snap-flight-ready")
         if args.kind == "min-snap-flight-ready" and not trackable_names(args.trackable_by, True):
@@ -124,11 +136,12 @@ def _export(args: argparse.Namespace) -> int:
             res.plan.margin,
         )
         trackable = trackable_names(args.trackable_by, optimized)
+        record = res.record()
     out.mkdir(parents=True, exist_ok=True)
     try:
-        fit = crazyflie_export(traj, world, args.margin, limits, out / "crazyflie.csv")
+        fit = crazyflie_export(traj, world, args.margin, limits, out / "crazyflie.csv", record)
         cf = {"file": "crazyflie.csv", **fit.as_dict()}
-    except ExportError as exc:  # exported without the Crazyflie file, not flown onboard
+    except ExportRefused as exc:  # exported without the Crazyflie file, not flown onboard
         cf = {"file": None, "reason": str(exc)}
         setups = {n: c for n, c in setups.items() if c.loop != "onboard"}
     logs = {n: fly(traj, world, c) for n, c in setups.items()}
@@ -138,7 +151,7 @@ def _export(args: argparse.Namespace) -> int:
         f["left_bounds"] = not bool(world.contains(log.positions).all())
         f["keeps_margin"] = f["success"] and f["min_clearance"] >= args.margin
         flights[n] = {**f, **setups[n].describe()}
-    write_csv(traj, out / "trajectory.csv")
+    write_csv(traj, out / "trajectory.csv", record=record)
     fig = flight_figure(world, path, traj, logs["report"], f"{world.name}: {kind} via {planner}")
     fig.savefig(out / "flight.png", dpi=110)
     doc = {
@@ -153,6 +166,7 @@ def _export(args: argparse.Namespace) -> int:
             "seed": args.seed,
             "time_limit": args.time_limit,
             "trackable_by": list(trackable),
+            "relative": args.relative,
         },
         "margins": {
             "flown_margin": args.margin,
@@ -163,6 +177,8 @@ def _export(args: argparse.Namespace) -> int:
         "limits": asdict(limits),
         "limit_report": check_limits(traj, limits).as_dict(),
         "trajectory": summary,
+        "certificate": record.get("certificate"),
+        "record": record,
         "crazyflie": cf,
         "flown_in": list(flights),
         "flights": flights,

@@ -5,10 +5,13 @@ lab's loops (``control.loops``)."""
 from __future__ import annotations
 
 import argparse
+import sys
 
 from quadlab.experiments.cli.plan import (
     add_planner_options,
+    add_relative_option,
     add_trajectory_options,
+    read_trajectory_file,
     trajectory_from_args,
 )
 from quadlab.experiments.results import strict_json
@@ -54,6 +57,25 @@ def setup_from_args(args: argparse.Namespace):
     return FlightSetup(args.loop, controller, args.firmware_controller, link)
 
 
+def uncertified_warning(record: dict | None, setup: str, source: str) -> str:
+    """One warning line when a trajectory file records a certificate whose scenario set
+    does not hold the ``setup`` (a ``FlightSetup`` name) it is about to be flown in; '' when
+    it does, or when the file records none."""
+    from quadlab.control.loops import FlightSetup
+
+    cert = (record or {}).get("certificate")
+    if not isinstance(cert, dict) or not cert.get("setups"):
+        return ""
+    names = {FlightSetup.parse(n).name for n in cert["setups"]}
+    if FlightSetup.parse(setup).name in names:
+        return ""
+    return (
+        f"quadlab: warning: {source} was certified for {', '.join(cert['setups'])} at "
+        f"{cert.get('margin')} m, not for {setup}; to know, certify it: quadlab certify MAP "
+        f"--trajectory {source} --trackable-by {setup}"
+    )
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``fly`` command."""
     p = sub.add_parser(
@@ -67,8 +89,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="FILE",
         help="fly this trajectory file (an exchange CSV or a Crazyflie piece file, told by its "
-        "header) instead of planning one",
+        "header) instead of planning one; a warning says when the loop is not one the file "
+        "records it was certified for",
     )
+    add_relative_option(p)
     add_loop_options(p)
     p.add_argument("--robot-radius", type=float, default=0.25, help="collision radius, m")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -80,15 +104,18 @@ def _fly(args: argparse.Namespace) -> int:
     from quadlab.control.loops import fly
     from quadlab.experiments.pipeline import loop_limits
     from quadlab.maps import load_world
-    from quadlab.trajopt.exports import read_trajectory
     from quadlab.trajopt.phase_plane import phase_plane_bound
 
     setup = setup_from_args(args)  # bad loop settings are refused before any planning
     if args.trajectory:
         world = load_world(args.map)
-        traj = read_trajectory(args.trajectory)
+        traj, record = read_trajectory_file(args, world)
         path, kind, planner = traj.evaluate(traj.breaks), "file", None
-        out: dict = {"trajectory_file": args.trajectory}
+        out: dict = {"trajectory_file": args.trajectory, "relative": args.relative}
+        outside = uncertified_warning(record, setup.name, args.trajectory)
+        if outside:
+            print(outside, file=sys.stderr)
+            out["warning"] = outside
         thrust = loop_limits((setup.name,)).thrust_accel  # the loop's own ceiling
         bound = phase_plane_bound(traj, thrust) if traj.degree >= 3 else None
     else:

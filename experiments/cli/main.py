@@ -17,7 +17,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from quadlab.maps.errors import QuadlabError
+from quadlab.maps.errors import NoSolutionError, QuadlabError
 
 
 class UsageError(QuadlabError):
@@ -60,6 +60,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _what(exc: NoSolutionError) -> str:
+    """The words before a NoSolutionError's message: which answer is missing."""
+    from quadlab.experiments.flight_ready import NotFlightReadyError
+    from quadlab.planners import NoPathError
+    from quadlab.trajopt import ExportRefused, SolverError
+
+    for kind, words in (
+        (NoPathError, "no path"),
+        (NotFlightReadyError, "not flight-ready"),
+        (SolverError, "solver failed"),
+        (ExportRefused, "refused"),
+    ):
+        if isinstance(exc, kind):
+            return words
+    return "no answer"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     try:
@@ -69,20 +86,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             warm_up()
         return int(args.func(args) or 0)
-    except QuadlabError as exc:
-        from quadlab.experiments.flight_ready import NotFlightReadyError
-        from quadlab.planners import NoPathError
-        from quadlab.trajopt import SolverError
-
-        if isinstance(exc, NoPathError):  # a well-formed request without a solution
-            print(f"quadlab: no path: {exc}".splitlines()[0], file=sys.stderr)
-            return 1
-        if isinstance(exc, NotFlightReadyError):  # likewise (as certify's exit 1)
-            print(f"quadlab: not flight-ready: {exc}".splitlines()[0], file=sys.stderr)
-            return 1
-        if isinstance(exc, SolverError):  # a well-formed request the optimiser failed on
-            print(f"quadlab: solver failed: {exc}".splitlines()[0], file=sys.stderr)
-            return 1
+    except NoSolutionError as exc:  # a well-formed request without a (safe) answer
+        print(f"quadlab: {_what(exc)}: {exc}".splitlines()[0], file=sys.stderr)
+        return 1
+    except QuadlabError as exc:  # bad input
         print(f"quadlab: error: {exc}".splitlines()[0], file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -85,12 +85,43 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
 
 
+def add_relative_option(p: argparse.ArgumentParser) -> None:
+    """``--relative``: a --trajectory file flown from where the vehicle is."""
+    p.add_argument(
+        "--relative",
+        action="store_true",
+        help="with --trajectory: move the pieces to begin at the map's start, where the "
+        "vehicle waits (as the firmware's high-level commander starts a trajectory with "
+        "relative=True; Crazyswarm's figure8.csv begins at the origin, at z = 0)",
+    )
+
+
+def read_trajectory_file(args: argparse.Namespace, world):
+    """(trajectory, record) of ``--trajectory`` (``trajectory_files.read_trajectory`` and
+    ``read_record``), moved to begin at the map's start with ``--relative``."""
+    from quadlab.trajopt.trajectory_files import read_record, read_trajectory
+
+    traj = read_trajectory(args.trajectory)
+    record = read_record(args.trajectory)
+    if getattr(args, "relative", False):
+        if world.start is None:
+            from quadlab.experiments.cli import UsageError
+
+            raise UsageError(f"--relative: the map {world.name} has no start to begin at")
+        traj = traj.translated(world.start - traj.evaluate(0.0))
+    return traj, record
+
+
 def trajectory_from_args(
     args: argparse.Namespace, kind: str | None = None, optimize_time: bool | None = None
 ):
     """(world, TrajectoryResult) for the command's options (NoPathError goes to the CLI)."""
     from quadlab.experiments.pipeline import make_trajectory
 
+    if getattr(args, "relative", False):
+        from quadlab.experiments.cli import UsageError
+
+        raise UsageError("--relative applies to a --trajectory file only")
     world = load_world(args.map)
     optimize = args.optimize_time if optimize_time is None else optimize_time
     res = make_trajectory(

@@ -10,7 +10,8 @@ from quadlab.experiments.cli.plan import (
     trajectory_from_args,
 )
 from quadlab.experiments.results import strict_json
-from quadlab.trajopt.exports import crazyflie_export, write_csv
+from quadlab.trajopt.exports import crazyflie_export
+from quadlab.trajopt.trajectory_files import write_csv
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,11 +22,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_planner_options(p)
     add_trajectory_options(p)
-    p.add_argument("--csv", required=True, help="exchange CSV to write (100 Hz)")
+    p.add_argument(
+        "--csv",
+        required=True,
+        help="exchange CSV to write (100 Hz; a '# quadlab:' line above the header records the "
+        "kind, margin and, for a flight-ready trajectory, its certificate: the scenario set, "
+        "vehicle, worst scenario and version)",
+    )
     p.add_argument(
         "--crazyflie",
         default=None,
-        help="Crazyflie piece file to write (refit into at most 31 pieces within 1 cm when "
+        help="Crazyflie piece file to write, its record in NAME.quadlab.json beside it (refit "
+        "into at most 31 pieces within 1 cm when "
         "longer; the pieces re-checked against the margin and limits)",
     )
     p.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -35,9 +43,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _trajectory(args: argparse.Namespace) -> int:
     world, res = trajectory_from_args(args)
     cf = None
-    if args.crazyflie:  # refused (ExportError) before any file is written
-        cf = crazyflie_export(res.trajectory, world, args.margin, res.limits, args.crazyflie)
-    write_csv(res.trajectory, args.csv)
+    record = res.record()
+    if args.crazyflie:  # refused (ExportRefused: exit 1) before any file is written
+        cf = crazyflie_export(
+            res.trajectory, world, args.margin, res.limits, args.crazyflie, record
+        )
+    write_csv(res.trajectory, args.csv, record=record)
     s = res.summary()
     if cf is not None:
         s["crazyflie"] = {"file": args.crazyflie, **cf.as_dict()}
@@ -69,6 +80,7 @@ def _trajectory(args: argparse.Namespace) -> int:
                 else ""
             )
             + f" -> {args.csv}"
+            + ("" if s["keeps_margin"] else " (written to look at; not safe to fly: exit 1)")
             + (
                 f", {args.crazyflie} ({cf.pieces} pieces, {cf.bytes} of "
                 f"{cf.as_dict()['memory_bytes']} bytes"
@@ -77,4 +89,5 @@ def _trajectory(args: argparse.Namespace) -> int:
                 else ""
             )
         )
-    return 0
+    # a trajectory that does not keep the margin is a request without a safe answer
+    return 0 if s["keeps_margin"] else 1

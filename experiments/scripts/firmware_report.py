@@ -40,7 +40,7 @@ from quadlab.control.simulator import FlightLog
 from quadlab.control.tracking import tracking_controllers
 from quadlab.experiments.results import strict_json
 from quadlab.maps import World, load_world
-from quadlab.trajopt.exports import read_trajectory
+from quadlab.trajopt.trajectory_files import read_trajectory
 
 LOOPS = tracking_controllers((*LAB_LOOPS, "onboard:lee", "direct:report"))
 """The lab's firmware loops (the offboard one through the lab's 100 Hz, 15 ms link), the

@@ -24,8 +24,8 @@ def maze_row(seed: int, setups: tuple[str, ...], margin: float = 0.25) -> dict[s
     """One maze's figures: flight-ready or the error, duration (s), point-mass limit (s),
     ratios, rounds and wall times (s)."""
     from quadlab.experiments.pipeline import make_trajectory
+    from quadlab.maps import NoSolutionError
     from quadlab.maps.generate import lab_maze
-    from quadlab.planners import NoPathError
     from quadlab.trajopt import TrajoptError
 
     world = lab_maze(seed)
@@ -34,7 +34,7 @@ def maze_row(seed: int, setups: tuple[str, ...], margin: float = 0.25) -> dict[s
         res = make_trajectory(
             world, "min-snap", margin=margin, optimize_time=True, trackable_by=setups
         )
-    except (NoPathError, TrajoptError) as exc:
+    except (NoSolutionError, TrajoptError) as exc:  # no path, solution or certificate
         return {"seed": seed, "flight_ready": False, "error": str(exc)}
     s = res.summary()
     return {

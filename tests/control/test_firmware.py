@@ -20,7 +20,7 @@ from quadlab.control.firmware import (
 from quadlab.control.loops import FlightSetup, fly
 from quadlab.control.state import State
 from quadlab.trajopt import PiecewisePolynomial, min_snap
-from quadlab.trajopt.exports import crazyflie_rows
+from quadlab.trajopt.trajectory_files import crazyflie_rows
 
 HOLD = np.array([0.3, -0.2, 1.0])
 

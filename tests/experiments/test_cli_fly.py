@@ -117,11 +117,11 @@ def test_fly_a_trajectory_file_without_planning(firmware, tmp_path, capsys, fmt)
         (["--loop", "onboard", "--controller", "nope"], "argument --controller: invalid choice"),
         (["--trajectory", "MISSING"], "cannot read"),
         (["--trajectory", "NEITHER"], "neither an exchange CSV"),
-        (["--trajectory", "BADROW"], "row 2 has duration 0 s"),
+        (["--trajectory", "BADROW"], "line 2: piece 1 has duration 0 s"),
     ],
 )
 def test_fly_bad_loop_or_file_exits_2_with_one_line(tmp_path, capsys, args, message):
-    from quadlab.trajopt.exports import crazyflie_header
+    from quadlab.trajopt.trajectory_files import crazyflie_header
 
     (tmp_path / "neither.csv").write_text("a,b\n1,2\n")
     (tmp_path / "badrow.csv").write_text(crazyflie_header() + "\n0" + ",0" * 32 + "\n")

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 from quadlab.experiments.cli import main
-from quadlab.trajopt.exports import read_crazyflie, read_csv
+from quadlab.trajopt.trajectory_files import read_crazyflie, read_csv
 
 
 def test_trajectory_min_snap_exports(tmp_path, capsys):
@@ -53,9 +53,10 @@ def test_trajectory_constant_velocity_text(tmp_path, capsys):
     assert "time_optimal_bound" not in json.loads(capsys.readouterr().out)
 
 
-def test_trajectory_that_no_31_pieces_fit_exits_2(tmp_path, capsys):
+def test_trajectory_that_no_31_pieces_fit_exits_1(tmp_path, capsys):
     """A constant-velocity polyline of 59 pieces has corners no smooth fit follows within
-    1 cm: refused with the fit's error, nothing written."""
+    1 cm: refused with the fit's error, nothing written. A well-formed request without a
+    safe answer (a property of the trajectory, not bad input): exit 1."""
     rc = main(
         [
             "trajectory",
@@ -66,9 +67,10 @@ def test_trajectory_that_no_31_pieces_fit_exits_2(tmp_path, capsys):
             str(tmp_path / "c.csv"),
         ]
     )
-    assert rc == 2
+    assert rc == 1
     err = capsys.readouterr().err
-    assert "no 31 degree-7 pieces stay within 0.01 m" in err and "(59 pieces)" in err
+    assert err.startswith("quadlab: refused: no 31 degree-7 pieces stay within 0.01 m")
+    assert "(59 pieces)" in err and err.count("\n") == 1
     assert not (tmp_path / "c.csv").exists() and not (tmp_path / "t.csv").exists()
 
 

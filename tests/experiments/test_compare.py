@@ -98,7 +98,7 @@ def test_export_writes_everything(tmp_path, capsys):
     assert {"settings", "margins", "limits", "software", "simulation", "crazyflie"} <= doc.keys()
     from quadlab.control.firmware import firmware_available
     from quadlab.control.scenarios import LAB_LOOPS
-    from quadlab.trajopt.exports import read_crazyflie
+    from quadlab.trajopt.trajectory_files import read_crazyflie
 
     loops = list(LAB_LOOPS) if firmware_available() else []
     assert doc["settings"]["trackable_by"] == []

@@ -124,7 +124,12 @@ def test_the_yaw_columns_of_both_exports(tmp_path):
     """A trajectory that turns while it flies: the CSV's yaw and yaw-rate columns and the
     Crazyflie pieces' yaw coefficients carry it, and the firmware evaluates that yaw."""
     from quadlab.trajopt import PiecewisePolynomial, min_snap
-    from quadlab.trajopt.exports import read_crazyflie, read_csv, write_crazyflie, write_csv
+    from quadlab.trajopt.trajectory_files import (
+        read_crazyflie,
+        read_csv,
+        write_crazyflie,
+        write_csv,
+    )
 
     tr = min_snap(np.array([[0, 0, 1.0], [1, 0.5, 1.2], [2, 0, 1.0]]), speed=1.0)
     c = tr.coeffs.copy()
@@ -144,7 +149,7 @@ def test_the_yaw_columns_of_both_exports(tmp_path):
 
     if firmware_available():
         from quadlab.control.firmware import FirmwarePlanner
-        from quadlab.trajopt.exports import crazyflie_rows
+        from quadlab.trajopt.trajectory_files import crazyflie_rows
 
         fp = FirmwarePlanner(crazyflie_rows(back))
         ev = fp._fw.piecewise_eval(fp._traj, 1.0)

@@ -54,6 +54,7 @@ def test_a_seeded_anytime_planner_under_a_work_budget_is_reproducible(method):
     np.testing.assert_array_equal(a.path, b.path)
     assert a.info["checks"] == b.info["checks"]
 
+
 def test_motions_never_cross_a_2cm_wall():
     w = world_from_dict(
         {

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from quadlab.trajopt import ExportError, min_snap
 from quadlab.trajopt.cflib_adapter import upload_trajectory
-from quadlab.trajopt.exports import crazyflie_rows
+from quadlab.trajopt.trajectory_files import crazyflie_rows
 
 
 class FakeCrazyflie:

@@ -8,19 +8,18 @@ import pytest
 from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, make_trajectory
 from quadlab.maps import load_world
 from quadlab.trajopt import ExportError, min_snap
-from quadlab.trajopt.exports import (
+from quadlab.trajopt.exports import crazyflie_export, fit_crazyflie
+from quadlab.trajopt.limits import scale_to_limits
+from quadlab.trajopt.retime import retime
+from quadlab.trajopt.trajectory_files import (
     CRAZYFLIE_MAX_PIECES,
     CSV_HEADER,
-    crazyflie_export,
     crazyflie_header,
     crazyflie_rows,
-    fit_crazyflie,
     read_trajectory,
     write_crazyflie,
     write_csv,
 )
-from quadlab.trajopt.limits import scale_to_limits
-from quadlab.trajopt.retime import retime
 
 
 def _long(pieces: int = 60):
@@ -113,9 +112,9 @@ def test_read_trajectory_tells_the_formats_apart(tmp_path):
 @pytest.mark.parametrize(
     "body, match",
     [
-        ("nan" + ",0" * 32, r"row 2, column 1 is not a finite number"),
-        ("0" + ",0" * 32, r"row 2 has duration 0 s \(expected > 0\)"),
-        ("-1" + ",0" * 32, r"row 2 has duration -1 s"),
+        ("nan" + ",0" * 32, r"line 2, column 1 is not a finite number"),
+        ("0" + ",0" * 32, r"line 2: piece 1 has duration 0 s \(expected > 0\)"),
+        ("-1" + ",0" * 32, r"line 2: piece 1 has duration -1 s"),
         ("1" + ",0" * 30, r"expected 33 columns, got 31"),
         ("", r"no rows below the header"),
         ("1,a" + ",0" * 31, r"not a Crazyflie piece file"),

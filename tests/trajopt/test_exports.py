@@ -7,7 +7,7 @@ import struct
 import numpy as np
 import pytest
 from quadlab.trajopt import ExportError, constant_velocity, min_snap
-from quadlab.trajopt.exports import (
+from quadlab.trajopt.trajectory_files import (
     CRAZYFLIE_MAX_PIECES,
     CSV_HEADER,
     read_crazyflie,
