@@ -228,7 +228,8 @@ class ScenarioSpec:
                 ends.append({"rate": min(self.rates)})
             if offboard:
                 ends.append({"latency": self.max_latency})
-            out += [_replace(nominal, e) for e in ends if _replace(nominal, e) != nominal]
+            # each distinct end once (a range whose ends coincide gives one scenario)
+            out += [s for s in dict.fromkeys(_replace(nominal, e) for e in ends) if s != nominal]
             for k in range(self.samples):
                 out.append(
                     Scenario(

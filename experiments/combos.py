@@ -27,6 +27,15 @@ TRAJECTORIES = ("constant-velocity", "min-snap", "min-snap-flight-ready", "min-s
 certified across FLIGHT_READY_SETUPS' scenario set) and the uncertified optimised one."""
 DEFAULT_TRAJECTORIES = TRAJECTORIES[:3]
 """What ``compare`` runs by default."""
+KIND_NOTES = {
+    "constant-velocity": "the report's: the dense path at constant speed, uncertified",
+    "min-snap": "a naive baseline: minimum snap through the shortcut waypoints, uncertified; "
+    "it cuts corners, so failures are expected",
+    "min-snap-optimized": "collision-safe and within the limits, uncertified: the flight's "
+    "tracking error can still break the margin",
+    "min-snap-flight-ready": "certified, for the set in its rows' certified_for",
+}
+"""What each trajectory kind is, for compare's summary: which failures to expect."""
 FLIGHT_READY_SETUPS = ("report",)
 """The controller compare's flight-ready trajectories are certified across: the one compare
 flies them with (``quadlab trajectory --optimize-time`` certifies across the lab's firmware
@@ -50,6 +59,7 @@ ROW_KEYS = (
     "path_length",
     "topp_ratio",
     "sim_wall_time",
+    "certified_for",
 )
 
 
@@ -74,6 +84,8 @@ class Combination:
 def _blank(c: Combination) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(ROW_KEYS)
     row.update(map=c.map, planner=c.planner, trajectory=c.trajectory, success=False)
+    if c.trajectory == "min-snap-flight-ready":  # the set its certificate is for
+        row["certified_for"] = ",".join(FLIGHT_READY_SETUPS)
     return row
 
 

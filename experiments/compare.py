@@ -131,6 +131,7 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
         ("rms_tracking_error", 8, ".3f"),
         ("peak_thrust_ratio", 7, ".2f"),
         ("topp_ratio", 6, ".2f"),
+        ("certified_for", 14, "s"),
     ]
     heads = [
         "map",
@@ -146,10 +147,11 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
         "err rms",
         "thrust",
         "/TOPP",
+        "certified for",
     ]
     lines = [
         " ".join(
-            f"{h:>{w}s}" if i > 3 else f"{h:{w}s}"
+            f"{h:>{w}s}" if 3 < i < len(cols) - 1 else f"{h:{w}s}"
             for i, ((_, w, _), h) in enumerate(zip(cols, heads, strict=True))
         )
     ]
@@ -167,6 +169,25 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
                 cells.append(f"{v:{w}{f}}")
         lines.append(" ".join(cells))
     return "\n".join(lines)
+
+
+def summary_line(rows: Sequence[dict[str, Any]]) -> str:
+    """How many combinations succeeded, in all and per trajectory kind, each kind with what
+    it is (``combos.KIND_NOTES``: the naive baselines fail where they cut corners, which is
+    expected, not a broken install), and the set the flight-ready rows were certified for."""
+    from quadlab.experiments.combos import KIND_NOTES
+
+    kinds = list(dict.fromkeys(r["trajectory"] for r in rows))
+    parts = []
+    for k in kinds:
+        sel = [r for r in rows if r["trajectory"] == k]
+        note = KIND_NOTES.get(k, "")
+        sets = sorted({r["certified_for"] for r in sel if r.get("certified_for")})
+        if sets:
+            note = f"certified for {' / '.join(sets)} only (another loop or controller: quadlab certify)"
+        parts.append(f"{k} {sum(r['success'] for r in sel)}/{len(sel)}" + (f" ({note})" if note else ""))
+    ok = sum(r["success"] for r in rows)
+    return f"{ok}/{len(rows)} combinations succeeded: " + "; ".join(parts)
 
 
 def bar_chart(

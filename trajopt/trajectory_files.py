@@ -10,9 +10,10 @@ uncompressed pieces as 33 float32 values (132 bytes, cflib's ``Poly4D.pack``) in
 trajectory memory of 4096 bytes, so at most 31 pieces fit (``crazyflie_rows`` refuses more).
 
 Both readers take the variants the lab's tools write (``read_trajectory``): a header in any
-case (``Duration`` or ``duration``), rows and header with a trailing comma (uav_trajectories,
-Crazyswarm2's ``figure8.csv``), CRLF line ends, blank lines, and ``#`` comment lines above
-the header.
+case (``Duration`` as uav_trajectories' genTrajectory writes it, or ``duration``), behind
+numpy.savetxt's ``# `` (uav_trajectories' ``uav_trajectory.py``), rows and header with a
+trailing comma (Crazyswarm2's ``figure8.csv``), CRLF line ends, blank lines, and ``#``
+comment lines above the header.
 
 The record: what a file was made for, as a JSON object (quadlab writes the certificate of a
 flight-ready trajectory: its scenario set, margin, vehicle, worst scenario and version). The
@@ -218,6 +219,11 @@ def _normal(header: str) -> str:
     return header.replace(" ", "").rstrip(",").lower()
 
 
+def _known(header: str) -> bool:
+    """Whether a line is one of the two formats' headers (``_normal``)."""
+    return _normal(header) in (CSV_HEADER, crazyflie_header().lower())
+
+
 class _Lines:
     """A CSV file's lines: the comment lines above the header, the header, and the data rows
     with their line numbers (blank lines dropped, CRLF and trailing commas tolerated)."""
@@ -235,8 +241,10 @@ class _Lines:
             line = raw.strip()
             if not line:
                 continue
-            if not self.header and line.startswith("#"):
+            if not self.header and line.startswith("#") and not _known(line[1:]):
                 self.comments.append(line)
+            elif not self.header and line.startswith("#"):  # numpy.savetxt's "# " header
+                self.header = line[1:].strip()
             elif not self.header:
                 self.header = line
             else:

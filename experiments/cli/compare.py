@@ -41,7 +41,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from quadlab.experiments.compare import bar_chart, combinations, format_table, run_compare
+    from quadlab.experiments.compare import (
+        bar_chart,
+        combinations,
+        format_table,
+        run_compare,
+        summary_line,
+    )
     from quadlab.maps import bundled_names
     from tqdm import tqdm
 
@@ -93,9 +99,7 @@ def _compare(args: argparse.Namespace) -> int:
                 f"hurdle, {r['case']} ({r['speed']} m/s, margin {r['margin']} m): through the hurdle "
                 f"{r['through_hurdle']}, {r['status']}, flown clearance {r['min_clearance']:.3f} m"
             )
-    print(
-        f"{sum(r['success'] for r in rows)}/{len(rows)} combinations succeeded; results in {args.out}/results.json"
-    )
+    print(f"{summary_line(rows)}; results in {args.out}/results.json")
     return 0
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+import numpy as np
+
 from quadlab.maps import load_world
 from quadlab.planners import METHODS, plan
 
@@ -90,25 +92,26 @@ def add_relative_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--relative",
         action="store_true",
-        help="with --trajectory: move the pieces to begin at the map's start, where the "
-        "vehicle waits (as the firmware's high-level commander starts a trajectory with "
+        help="with --trajectory: move the pieces to begin where the vehicle waits, --start or "
+        "the map's start (as the firmware's high-level commander starts a trajectory with "
         "relative=True; Crazyswarm's figure8.csv begins at the origin, at z = 0)",
     )
 
 
 def read_trajectory_file(args: argparse.Namespace, world):
     """(trajectory, record) of ``--trajectory`` (``trajectory_files.read_trajectory`` and
-    ``read_record``), moved to begin at the map's start with ``--relative``."""
+    ``read_record``), moved with ``--relative`` to begin at ``--start`` or the map's start."""
     from quadlab.trajopt.trajectory_files import read_record, read_trajectory
 
     traj = read_trajectory(args.trajectory)
     record = read_record(args.trajectory)
     if getattr(args, "relative", False):
-        if world.start is None:
+        start = world.start if getattr(args, "start", None) is None else args.start
+        if start is None:
             from quadlab.experiments.cli import UsageError
 
-            raise UsageError(f"--relative: the map {world.name} has no start to begin at")
-        traj = traj.translated(world.start - traj.evaluate(0.0))
+            raise UsageError(f"--relative: the map {world.name} has no start (give --start)")
+        traj = traj.translated(np.asarray(start, dtype=float) - traj.evaluate(0.0))
     return traj, record
 
 
