@@ -79,8 +79,9 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
         "loop:controller names (onboard:mellinger, onboard:lee, offboard:report, ...) of the "
         "scenario set (rates, model errors, motor lag, gusts, noise) the trajectory is "
         "certified across (default: the lab's loops, report and, with the firmware bindings "
-        "installed, onboard:mellinger and offboard:report; name rotorpy for RotorPy's "
-        "SE3Control); the flight-ready trajectory is "
+        "installed, onboard:mellinger and offboard:report). Flying a standard SE(3) "
+        "controller without angular-rate feed-forward (a course's, RotorPy's SE3Control)? "
+        "Name rotorpy: the lab's set does not cover it. The flight-ready trajectory is "
         "optimised against their tracking budget and tightened where a flight falls short, "
         "or the command says why none is; 'none': the optimised trajectory, uncertified",
     )
