@@ -185,7 +185,9 @@ def summary_line(rows: Sequence[dict[str, Any]]) -> str:
         sets = sorted({r["certified_for"] for r in sel if r.get("certified_for")})
         if sets:
             note = f"certified for {' / '.join(sets)} only (another loop or controller: quadlab certify)"
-        parts.append(f"{k} {sum(r['success'] for r in sel)}/{len(sel)}" + (f" ({note})" if note else ""))
+        parts.append(
+            f"{k} {sum(r['success'] for r in sel)}/{len(sel)}" + (f" ({note})" if note else "")
+        )
     ok = sum(r["success"] for r in rows)
     return f"{ok}/{len(rows)} combinations succeeded: " + "; ".join(parts)
 

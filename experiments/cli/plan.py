@@ -6,7 +6,6 @@ import argparse
 import json
 
 import numpy as np
-
 from quadlab.maps import load_world
 from quadlab.planners import METHODS, plan
 

@@ -68,9 +68,7 @@ def test_an_unsafe_crazyflie_file_is_refused_with_exit_1(shared_map, tmp_path, c
     assert read_trajectory(tmp_path / "t.csv").duration > 0
 
 
-def test_certify_flies_every_loop_it_can_and_names_the_onboard_refusal(
-    firmware, tmp_path, capsys
-):
+def test_certify_flies_every_loop_it_can_and_names_the_onboard_refusal(firmware, tmp_path, capsys):
     """The issue's case, on lab_maze_3 (a constant-velocity polyline of 59 pieces that no 31
     smooth pieces follow within 1 cm): the file is well formed, so the direct loop flies
     every scenario, the onboard ones fail as not-uploadable with the fit's reason, and the
@@ -99,9 +97,7 @@ def test_certify_flies_every_loop_it_can_and_names_the_onboard_refusal(
 
 
 @pytest.mark.slow
-def test_a_flight_ready_file_records_its_certificate_and_is_read_by_it(
-    firmware, tmp_path, capsys
-):
+def test_a_flight_ready_file_records_its_certificate_and_is_read_by_it(firmware, tmp_path, capsys):
     """trajectory --optimize-time writes the certificate into the CSV's record line and
     beside the Crazyflie file; fly warns in one line outside the recorded set (and not
     inside it); certify --trajectory takes the recorded set by default, --trackable-by
