@@ -7,6 +7,8 @@
 * ``QUADLAB_SHARED_MAPS`` set to a folder that does not exist fails the run at once; only
   the absence of ../shared (and of the variable) skips the shared-map cases.
 * ``no_firmware``: cffirmware made to fail to import, as on a machine without it.
+* ``flight_log``: a function ``name -> Path`` of a recorded flight in ../shared/flight-logs,
+  skipping the test when it is absent.
 * ``firmware``: the Crazyflie firmware bindings (cffirmware); skipped only where
   ../shared has no firmware folder to install them from (there, a missing or broken
   install fails the test instead of hiding behind a skip).
@@ -111,3 +113,20 @@ def compiled_kernels() -> None:
     from quadlab.experiments.warmup import warm_up
 
     warm_up(io.StringIO())
+
+
+FLIGHT_LOGS = _ROOT.parent / "shared" / "flight-logs"
+
+
+@pytest.fixture
+def flight_log() -> Callable[[str], Path]:
+    """``name -> Path`` of a recorded flight in ../shared/flight-logs (NanoBench, BSD-3;
+    CrazyPAD, MIT: read from there, never copied), skipping the test when it is absent."""
+
+    def get(name: str) -> Path:
+        p = FLIGHT_LOGS / name
+        if not p.is_file():
+            pytest.skip(f"flight log {name} not present ({FLIGHT_LOGS})")
+        return p
+
+    return get

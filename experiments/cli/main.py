@@ -38,10 +38,12 @@ COMPUTING = ("plan", "trajectory", "fly", "certify", "compare", "export", "sweep
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand registered."""
     from quadlab.experiments.cli import (
+        calibrate,
         certify,
         compare,
         export,
         fly,
+        log,
         maps,
         plan,
         sweep,
@@ -55,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
         "a failed flight, an optimiser that did not converge); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (maps, plan, trajectory, fly, certify, compare, export, sweep):
+    for command in (maps, plan, trajectory, fly, certify, compare, export, sweep, log, calibrate):
         command.register(sub)
     return parser
 

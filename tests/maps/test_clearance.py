@@ -60,9 +60,13 @@ def test_segment_clearance_is_the_min_over_the_segment(bx, a, b):
     t = np.linspace(0.0, 1.0, 2001)
     dense = points_clearance(a + t[:, None] * (b - a), bx)
     step = np.linalg.norm(b - a) / 2000
-    # the exact minimum is never above a sample, and at most half a step below the best one
-    assert exact <= dense.min() + 1e-12
-    assert exact >= dense.min() - step / 2 - 1e-12
+    # the exact minimum is never above a sample, and at most half a step below the best one,
+    # to the solver's own resolution: segments_clearance treats direction components under
+    # 1e-12 m as none, which moves the segment by up to sqrt(3) 1e-12 m, plus rounding of
+    # coordinates of a few metres (1e-15 m): 2e-12 m (hypothesis found 1.43e-12 at 1e-12)
+    tol = 2e-12
+    assert exact <= dense.min() + tol
+    assert exact >= dense.min() - step / 2 - tol
 
 
 def test_segment_through_thin_wall_is_negative():

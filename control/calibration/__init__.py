@@ -1,0 +1,20 @@
+"""Calibrating the vehicle from real flights (``control.flightlogs``): the thrust curve
+(``thrust``), fitted on the official split's training flights and judged on the others."""
+
+from quadlab.control.calibration.thrust import (
+    ThrustFit,
+    fit_thrust,
+    thrust_residuals,
+    to_vehicle_file,
+)
+from quadlab.control.calibration.vehicle_file import VehicleFile, read_vehicle, vehicle_from_dict
+
+__all__ = [
+    "ThrustFit",
+    "VehicleFile",
+    "fit_thrust",
+    "read_vehicle",
+    "thrust_residuals",
+    "to_vehicle_file",
+    "vehicle_from_dict",
+]

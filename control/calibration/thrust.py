@@ -1,0 +1,217 @@
+"""The steady thrust per motor from real flights: an equation-error fit of the firmware's
+own thrust structure, a cubic in v = vbat x duty / 65535 (``platform_defaults_cf2.h``), to
+the motion-capture vertical acceleration.
+
+Model, per sample of the airborne phase (``metrics.fit_window``, rows with a motor at zero
+duty left out):
+
+    a_z + g = R33 / m * sum over the 4 motors of (alpha F(v_i) + beta),
+
+with F the firmware's cubic for the 2.1+ propellers (FIRMWARE_CUBIC), a_z the Vicon height
+differentiated twice (Savitzky-Golay, ``metrics``) and R33 the body z axis's vertical
+component. The flights use v between about 2.5 and 3.45 V only: over that range a free
+cubic's four coefficients are not identifiable apart (fitted freely its slope turns
+negative below 2.3 V) and fit the held-out flights no better (0.280 against 0.277 m/s^2
+mean RMSE; the scale alone: 0.381), so the fit keeps the firmware's shape and finds its
+scale alpha and offset beta, linear least squares over every training sample. F rises for
+every v, so alpha > 0 keeps the thrust rising with duty by construction. Only (alpha,
+beta) / m is identifiable from flights (a heavier drone with stronger motors flies the
+same): the vehicle file stores the mass stated for the drone (NanoBench's 27 g take-off
+weight by default) and c = m (alpha F + beta), and says so. The spread is a flight-level
+bootstrap (the samples of one flight are correlated, so flights are resampled).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.metrics import (
+    GRAVITY,
+    fit_window,
+    hover_mask,
+    rmse,
+    tilt_cosine,
+    vertical_acceleration,
+)
+from quadlab.control.flightlogs.record import FlightRecord
+
+FIRMWARE_CUBIC = np.array([-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930])
+"""N per motor: c0..c3 of the firmware's thrust model for the 2.1+ propellers
+(``platform_defaults_cf2.h``, in v = vbat x duty / 65535 V)."""
+NANOBENCH_MASS = 0.027
+"""kg: the take-off weight the NanoBench paper states for its Crazyflie 2.1."""
+BOOTSTRAP = 200
+"""Flight-level bootstrap resamples for the parameters' spread."""
+
+
+def _needs(rec: FlightRecord) -> None:
+    for name in ("position", "quaternion", "velocity", "duty", "vbat"):
+        if getattr(rec, name) is None:
+            raise FlightLogError(
+                f"{rec.source}: no {name}: the thrust fit needs motion capture, duty and battery"
+            )
+
+
+def _rows(rec: FlightRecord) -> tuple[np.ndarray, np.ndarray]:
+    """(A (n, 2), b (n,)) of the fit for one flight: A's columns R33 sum_i F(v_i) and 4 R33."""
+    _needs(rec)
+    sel = fit_window(rec) & np.all(rec.duty > 0, axis=1)
+    az = vertical_acceleration(rec)[sel]
+    v = rec.vbat[sel, None] * rec.duty[sel] / 65535.0
+    r33 = tilt_cosine(rec)[sel]
+    F = np.polynomial.polynomial.polyval(v, FIRMWARE_CUBIC)
+    return np.column_stack([r33 * F.sum(axis=1), 4.0 * r33]), az + GRAVITY
+
+
+@dataclass(frozen=True)
+class ThrustFit:
+    """A fitted thrust curve.
+
+    Attributes:
+        scale: (2,) (alpha, beta) / m: the firmware cubic's scale over the mass (1/kg) and
+            the offset over the mass (N/kg per motor).
+        scale_std: (2,) their flight-level bootstrap standard deviations.
+        mass: kg, the stated mass the file keeps (not identified by the fit).
+        flights: the training flights. v_range: (low, high) V of v seen in them.
+        battery_range: (low, high) V of the battery in them.
+        residuals: training flight -> its vertical-acceleration RMSE, m/s^2.
+    """
+
+    scale: np.ndarray
+    scale_std: np.ndarray
+    mass: float
+    flights: tuple[str, ...]
+    v_range: tuple[float, float]
+    battery_range: tuple[float, float] = (0.0, 0.0)
+    residuals: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def per_mass(self) -> np.ndarray:
+        """(4,) the cubic over the mass, N/kg per motor: alpha / m F + beta / m."""
+        return self.scale[0] * FIRMWARE_CUBIC + np.array([self.scale[1], 0.0, 0.0, 0.0])
+
+    @property
+    def thrust_cubic(self) -> np.ndarray:
+        """(4,) c0..c3, N per motor: per_mass x mass."""
+        return self.per_mass * self.mass
+
+    @property
+    def thrust_ratio(self) -> float:
+        """alpha: the thrust this drone gets per command over the firmware model's, at the
+        stated mass (the offset aside)."""
+        return float(self.scale[0] * self.mass)
+
+    def thrust(self, v: np.ndarray) -> np.ndarray:
+        """N per motor at v = vbat x duty / 65535 (V)."""
+        c = self.thrust_cubic
+        return c[0] + c[1] * v + c[2] * v**2 + c[3] * v**3
+
+
+def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> ThrustFit:
+    """Fit the thrust cubic over mass on ``records`` (see the module's docstring).
+
+    Raises:
+        FlightLogError: a record lacks motion capture, duty or battery; the curve does not
+            rise with duty over the v the flights used.
+    """
+    if not records:
+        raise FlightLogError("the thrust fit needs at least one flight")
+    if not (np.isfinite(mass) and mass > 0):
+        raise FlightLogError(f"mass must be > 0 kg, got {mass}")
+    parts = [_rows(r) for r in records]
+    A = np.vstack([p[0] for p in parts])
+    b = np.concatenate([p[1] for p in parts])
+    k = np.linalg.lstsq(A, b, rcond=None)[0]
+    rng = np.random.default_rng(0)
+    boots = []
+    for _ in range(BOOTSTRAP if len(parts) > 1 else 0):
+        pick = rng.integers(0, len(parts), len(parts))
+        Ab = np.vstack([parts[i][0] for i in pick])
+        bb = np.concatenate([parts[i][1] for i in pick])
+        boots.append(np.linalg.lstsq(Ab, bb, rcond=None)[0])
+    std = np.std(boots, axis=0) if boots else np.full(2, np.nan)
+    if not k[0] > 0:
+        raise FlightLogError(
+            f"the fitted thrust falls with duty (scale {k[0]:.3g}): too few flights, or flights "
+            "without vertical motion"
+        )
+    sel = [fit_window(r) & np.all(r.duty > 0, axis=1) for r in records]
+    vs = np.concatenate(
+        [(r.vbat[m, None] * r.duty[m] / 65535.0).ravel() for r, m in zip(records, sel, strict=True)]
+    )
+    lo, hi = float(vs.min()), float(vs.max())
+    vb = np.concatenate([r.vbat[m] for r, m in zip(records, sel, strict=True)])
+    batt = (float(vb.min()), float(vb.max()))
+    fit = ThrustFit(k, std, float(mass), tuple(r.source for r in records), (lo, hi), batt)
+    res = {r.source: thrust_residuals(fit, r)["az_rmse"] for r in records}
+    return ThrustFit(k, std, float(mass), fit.flights, (lo, hi), batt, res)
+
+
+def thrust_residuals(fit: ThrustFit, rec: FlightRecord) -> dict[str, float]:
+    """The fit against one flight: the vertical acceleration's RMSE (m/s^2) predicted from
+    duty and battery through the cubic and mass alone, and the hover duty's error relative
+    to what the cubic needs at the logged voltage (nan without 20 hover samples)."""
+    sel = fit_window(rec)
+    az = vertical_acceleration(rec)
+    v = rec.vbat[sel, None] * rec.duty[sel] / 65535.0
+    r33 = tilt_cosine(rec)
+    pred = fit.thrust(v).sum(axis=1) / fit.mass * r33[sel] - GRAVITY
+    out = {"az_rmse": rmse(pred - az[sel])}
+    hv = hover_mask(rec, az)
+    if hv.sum() >= 20:
+        need = hover_duty(fit, fit.mass * GRAVITY / (4.0 * r33[hv]), rec.vbat[hv])
+        out["hover_rel"] = float(np.mean(rec.duty[hv]) / np.mean(need) - 1.0)
+    else:
+        out["hover_rel"] = float("nan")
+    return out
+
+
+def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
+    """The fit as a ``vehicle_file.VehicleFile``: the mass, the cubic and its spread, the
+    battery range the training flights flew at, what is identifiable, and the residuals of
+    each flight, training and held out."""
+    from quadlab.control.calibration.vehicle_file import VehicleFile
+
+    held_out = held_out or []
+    test = {r.source: thrust_residuals(fit, r) for r in held_out}
+    std = np.abs(fit.scale_std[0]) * np.abs(FIRMWARE_CUBIC) * fit.mass
+    std[0] = float(np.hypot(std[0], fit.scale_std[1] * fit.mass))
+
+    def summary(rows: dict[str, float]) -> dict[str, float]:
+        vals = np.array(list(rows.values())) if rows else np.array([np.nan])
+        return {"mean": float(np.mean(vals)), "max": float(np.max(vals))}
+
+    return VehicleFile(
+        mass=fit.mass,
+        thrust_cubic=tuple(float(c) for c in fit.thrust_cubic),
+        thrust_cubic_std=tuple(float(s) for s in std),
+        battery_range=fit.battery_range,
+        thrust_ratio=fit.thrust_ratio,
+        identifiable=(
+            "thrust_cubic / mass only: mass is the stated take-off weight, not fitted (a "
+            "heavier drone with proportionally stronger motors flies the same); the cubic is "
+            f"the firmware's 2.1+ curve scaled by {fit.thrust_ratio:.3f} plus "
+            f"{fit.scale[1] * fit.mass * 1e3:.1f} mN per motor, fitted over v = "
+            f"{fit.v_range[0]:.2f}-{fit.v_range[1]:.2f} V"
+        ),
+        fitted_on=tuple(Path(f).name for f in fit.flights),
+        held_out=tuple(Path(r.source).name for r in held_out),
+        residuals={
+            "az_rmse_train": {Path(k).name: v for k, v in fit.residuals.items()},
+            "az_rmse_held_out": {Path(k).name: v["az_rmse"] for k, v in test.items()},
+            "hover_rel_held_out": {Path(k).name: v["hover_rel"] for k, v in test.items()},
+            "train": summary(fit.residuals),
+            "held_out": summary({k: v["az_rmse"] for k, v in test.items()}),
+        },
+    )
+
+
+def hover_duty(fit: ThrustFit, thrust: np.ndarray, vbat: np.ndarray) -> np.ndarray:
+    """(N,) the duty (0-65535) at which the cubic gives ``thrust`` (N per motor) at battery
+    voltage ``vbat`` (V): the cubic inverted on its rising branch."""
+    vv = np.linspace(0.0, 4.5, 9001)
+    curve = np.maximum.accumulate(fit.thrust(vv))
+    return np.interp(thrust, curve, vv) / vbat * 65535.0

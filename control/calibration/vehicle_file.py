@@ -1,0 +1,134 @@
+"""The calibrated vehicle file (``vehicle.json``): what ``quadlab calibrate`` fitted, read
+back with every key checked.
+
+Keys: ``mass`` (kg, > 0) and ``thrust_cubic`` (c0..c3, N per motor in v = vbat x duty /
+65535 V, rising with duty over [0, 4.2] V) are required; ``thrust_cubic_std`` (its
+spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_ratio``,
+``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports.
+A key outside these (a typo) or an impossible value is refused naming the key.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from quadlab.control.errors import ControlError
+
+FORMAT = "quadlab-vehicle-1"
+FULL_BATTERY = 4.2
+"""V: a charged LiPo cell, the top of the range the thrust curve must rise over."""
+
+
+@dataclass(frozen=True)
+class VehicleFile:
+    """A calibrated vehicle (SI units; see the module's docstring for the keys)."""
+
+    mass: float
+    thrust_cubic: tuple[float, float, float, float]
+    thrust_cubic_std: tuple[float, ...] | None = None
+    battery_range: tuple[float, float] | None = None
+    thrust_ratio: float | None = None
+    identifiable: str = ""
+    fitted_on: tuple[str, ...] = ()
+    held_out: tuple[str, ...] = ()
+    residuals: dict[str, Any] = field(default_factory=dict)
+    format: str = FORMAT
+
+    def thrust(self, v: np.ndarray) -> np.ndarray:
+        """N per motor at v = vbat x duty / 65535 (V)."""
+        return np.polynomial.polynomial.polyval(np.asarray(v, dtype=float), self.thrust_cubic)
+
+    def max_thrust(self, vbat: float) -> float:
+        """N: the four motors at full duty on a battery at ``vbat`` V."""
+        return float(4.0 * self.thrust(vbat))
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    def write(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.as_dict(), indent=1) + "\n", encoding="utf-8")
+
+
+def _numbers(v: Any, n: int | None, where: str) -> tuple[float, ...]:
+    if not isinstance(v, list) or (n is not None and len(v) != n):
+        want = f"a list of {n} numbers" if n else "a list of numbers"
+        raise ControlError(f"{where}: expected {want}, got {v!r}")
+    out = []
+    for x in v:
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(x):
+            raise ControlError(f"{where}: expected finite numbers, got {v!r}")
+        out.append(float(x))
+    return tuple(out)
+
+
+def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
+    """A VehicleFile from a JSON object, every key checked (ControlError naming it)."""
+    if not isinstance(doc, dict):
+        raise ControlError(f"{source}: expected a JSON object (mass, thrust_cubic, ...)")
+    known = {f for f in VehicleFile.__dataclass_fields__}
+    bad = sorted(set(doc) - known)
+    if bad:
+        raise ControlError(f"{source}: unknown key {bad[0]!r} (known: {sorted(known)})")
+    for key in ("mass", "thrust_cubic"):
+        if key not in doc:
+            raise ControlError(f"{source}: missing key {key!r}")
+    mass = doc["mass"]
+    if (
+        isinstance(mass, bool)
+        or not isinstance(mass, (int, float))
+        or not (np.isfinite(mass) and mass > 0)
+    ):
+        raise ControlError(f"{source}: mass: expected a number > 0 kg, got {mass!r}")
+    cubic = _numbers(doc["thrust_cubic"], 4, f"{source}: thrust_cubic")
+    v = np.linspace(0.0, FULL_BATTERY, 421)
+    slope = np.polynomial.polynomial.polyval(v, np.polynomial.polynomial.polyder(cubic))
+    if np.any(slope <= 0):
+        raise ControlError(
+            f"{source}: thrust_cubic: the thrust falls with duty near v = "
+            f"{v[int(np.argmin(slope))]:.2f} V (it must rise over 0-{FULL_BATTERY:g} V)"
+        )
+    kw: dict[str, Any] = {"mass": float(mass), "thrust_cubic": cubic}
+    if doc.get("thrust_cubic_std") is not None:
+        kw["thrust_cubic_std"] = _numbers(
+            doc["thrust_cubic_std"], None, f"{source}: thrust_cubic_std"
+        )
+    if doc.get("battery_range") is not None:
+        lo, hi = _numbers(doc["battery_range"], 2, f"{source}: battery_range")
+        if not 0 < lo <= hi <= 5.0:
+            raise ControlError(
+                f"{source}: battery_range: expected 0 < low <= high <= 5 V, got {[lo, hi]}"
+            )
+        kw["battery_range"] = (lo, hi)
+    for key in ("thrust_ratio",):
+        if doc.get(key) is not None:
+            kw[key] = _numbers([doc[key]], 1, f"{source}: {key}")[0]
+    for key in ("identifiable", "format"):
+        if key in doc:
+            if not isinstance(doc[key], str):
+                raise ControlError(f"{source}: {key}: expected text, got {doc[key]!r}")
+            kw[key] = doc[key]
+    for key in ("fitted_on", "held_out"):
+        if key in doc:
+            if not (isinstance(doc[key], list) and all(isinstance(x, str) for x in doc[key])):
+                raise ControlError(f"{source}: {key}: expected a list of file names")
+            kw[key] = tuple(doc[key])
+    if "residuals" in doc:
+        if not isinstance(doc["residuals"], dict):
+            raise ControlError(f"{source}: residuals: expected a JSON object")
+        kw["residuals"] = doc["residuals"]
+    return VehicleFile(**kw)
+
+
+def read_vehicle(path: str | Path) -> VehicleFile:
+    """A vehicle file (``vehicle_from_dict``), naming the file in every error."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ControlError(f"{p}: cannot read the vehicle file ({exc})") from None
+    return vehicle_from_dict(doc, str(p))

@@ -1,0 +1,160 @@
+"""NanoBench's flight CSV (Ullah and Baca, arXiv 2603.09908, 2026; BSD 3-Clause): plain or
+gzip, 100 Hz on the Vicon clock, with its ``_metadata.yaml`` beside it when present.
+
+Columns (``../shared/flight-logs/README.md``): ``t`` Unix s; ``px py pz``, ``qx qy qz qw``,
+``vx vy vz`` (Vicon); ``motor_motor_m1..m4`` duty; ``sp_ctrltarget_x/y/z`` position
+setpoint; ``est_stateEstimate_*`` the on-board EKF; ``pwr_pm_vbat`` V (10 Hz, filled
+forward). The controller is the file name's ``mellinger_`` or ``pid_`` prefix; files without
+one flew the firmware's default PID (the dataset does not say per file: recorded as
+inferred in the metadata).
+"""
+
+from __future__ import annotations
+
+import gzip
+from pathlib import Path
+
+import numpy as np
+from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.phases import detect_phases
+from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.flightlogs.repair import bad_rows, plan_repairs, signal_info
+
+REQUIRED = (
+    "t",
+    "px",
+    "py",
+    "pz",
+    "qx",
+    "qy",
+    "qz",
+    "qw",
+    "vx",
+    "vy",
+    "vz",
+    "motor_motor_m1",
+    "motor_motor_m2",
+    "motor_motor_m3",
+    "motor_motor_m4",
+    "sp_ctrltarget_x",
+    "sp_ctrltarget_y",
+    "sp_ctrltarget_z",
+    "pwr_pm_vbat",
+)
+"""Columns a NanoBench flight must have (named when missing)."""
+ESTIMATE = tuple(f"est_stateEstimate_{a}" for a in ("x", "y", "z", "vx", "vy", "vz"))
+GROUPS = (
+    ("motor_", "motor"),
+    ("sp_", "setpoint"),
+    ("pwr_", "power"),
+    ("imu_", "imu"),
+    ("pid_", "pid_output"),
+    ("est_stateEstimate_a", "estimator_acc"),
+    ("est_", "estimator"),
+    ("att_stateEstimate_q", "attitude_qw"),
+    ("att_", "attitude"),
+)
+"""Column prefix -> the metadata's ``row_counts`` group (the samples each signal had before
+the dataset resampled it onto the Vicon clock); the rest are Vicon's."""
+
+
+def _open_text(path: Path):
+    with open(path, "rb") as f:
+        magic = f.read(2)
+    return gzip.open(path, "rt") if magic == b"\x1f\x8b" else open(path, encoding="utf-8")
+
+
+def _metadata(path: Path) -> dict:
+    name = path.name
+    for suffix in (".csv.gz", ".csv", ".gz"):
+        if name.endswith(suffix):
+            name = name[: -len(suffix)]
+            break
+    side = path.with_name(name + "_metadata.yaml")
+    if not side.is_file():
+        return {}
+    import yaml
+
+    try:
+        doc = yaml.safe_load(side.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise FlightLogError(f"{side}: cannot read the metadata ({exc})") from None
+    return doc if isinstance(doc, dict) else {}
+
+
+def _controller(path: Path) -> tuple[str, str]:
+    for name in ("mellinger", "pid", "lee", "brescianini"):
+        if path.name.startswith(name + "_"):
+            return name, "the file name's prefix"
+    return "pid", "inferred: no prefix, the firmware's default (flight-logs README)"
+
+
+def read_nanobench(path: str | Path) -> FlightRecord:
+    """A NanoBench flight as a FlightRecord; corrupt rows are trimmed or dropped, stated in
+    its ``repairs``. FlightLogError names a missing column, an unreadable file or a flight
+    with no airborne phase."""
+    path = Path(path)
+    try:
+        with _open_text(path) as f:
+            head = [h.strip() for h in f.readline().split(",")]
+            data = np.loadtxt(f, delimiter=",", ndmin=2)
+    except (OSError, UnicodeDecodeError, EOFError, gzip.BadGzipFile) as exc:
+        raise FlightLogError(f"{path}: cannot read ({exc})") from None
+    except ValueError as exc:
+        raise FlightLogError(f"{path}: not a NanoBench CSV ({exc})") from None
+    missing = [c for c in REQUIRED if c not in head]
+    if missing:
+        raise FlightLogError(f"{path}: missing column {missing[0]!r} (NanoBench needs {REQUIRED})")
+    if data.shape[1] != len(head) or len(data) < 2:
+        raise FlightLogError(f"{path}: {data.shape[1]} columns under a {len(head)}-column header")
+    col = {k: data[:, i] for i, k in enumerate(head)}
+
+    def block(*names: str) -> np.ndarray | None:
+        if not all(n in col for n in names):
+            return None
+        return np.column_stack([col[n] for n in names])
+
+    t = col["t"]
+    pos = block("px", "py", "pz")
+    duty = block(*(f"motor_motor_m{i}" for i in range(1, 5)))
+    sp = block("sp_ctrltarget_x", "sp_ctrltarget_y", "sp_ctrltarget_z")
+    checked = {k: col[k] for k in REQUIRED}
+    keep, repairs = plan_repairs(len(t), bad_rows(t, checked, duty, sp, pos))
+    if not keep.any():
+        raise FlightLogError(f"{path}: no usable rows")
+    meta = _metadata(path)
+    counts = meta.get("row_counts", {}) if isinstance(meta.get("row_counts"), dict) else {}
+    duration = float(t[-1] - t[0])
+    signals = {}
+    for k in head[1:]:
+        group = next((g for p, g in GROUPS if k.startswith(p)), "vicon")
+        n = counts.get(group)
+        if isinstance(n, int) and duration > 0:
+            from quadlab.control.flightlogs.record import SignalInfo
+
+            signals[k] = SignalInfo(n / duration, n)
+        else:
+            signals[k] = signal_info(t[np.isfinite(col[k])])
+    controller, how = _controller(path)
+    meta = {**meta, "controller_source": how}
+    t, pos = t[keep], pos[keep]
+    est = block(*ESTIMATE)
+    rec = FlightRecord(
+        source=str(path),
+        format="nanobench-csv",
+        t=t,
+        position=pos,
+        velocity=block("vx", "vy", "vz")[keep],
+        quaternion=block("qx", "qy", "qz", "qw")[keep],
+        estimate_position=None if est is None else est[keep, :3],
+        estimate_velocity=None if est is None else est[keep, 3:],
+        setpoint_position=sp[keep],
+        duty=duty[keep],
+        vbat=col["pwr_pm_vbat"][keep],
+        controller=controller,
+        phases=detect_phases(t, pos[:, 2], str(path), duty[keep]),
+        signals=signals,
+        repairs=tuple(repairs),
+        metadata=meta,
+    )
+    return rec

@@ -1,0 +1,28 @@
+"""``read_log``: any flight log quadlab reads, told by its content."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.nanobench import read_nanobench
+from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.flightlogs.usdlog import MAGIC, read_usdlog
+
+
+def read_log(path: str | Path) -> FlightRecord:
+    """A NanoBench CSV (plain or gzip) or a Crazyflie micro-SD log, as a FlightRecord."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            first = f.read(2)
+    except OSError as exc:
+        raise FlightLogError(f"{path}: cannot read ({exc})") from None
+    if first[:1] == bytes([MAGIC]):
+        return read_usdlog(path)
+    if first == b"\x1f\x8b" or first[:1] == b"t":
+        return read_nanobench(path)
+    raise FlightLogError(
+        f"{path}: neither a NanoBench CSV (header 't,px,py,pz,...', plain or gzip) nor a "
+        "Crazyflie micro-SD log (first byte 0xBC)"
+    )

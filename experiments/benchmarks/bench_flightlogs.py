@@ -1,0 +1,100 @@
+"""Flight-log cost: reading a ~40 s log and calibrating the thrust curve, against the peers
+in ../shared in the same run.
+
+- NanoBench CSV (gzip, 100 Hz, 52 columns): ``control.flightlogs.read_log`` (columns,
+  phases, repair checks) against the acceptance check's own reader (numpy.genfromtxt in
+  ``../shared/flight-logs/score_replay.py``).
+- The Crazyflie's micro-SD log: ``read_log`` against the firmware's own decoder
+  (``tools/usdlog/cfusdlog.py``, read from the firmware source tarball in
+  ../shared/crazyflie-firmware at run time; GPL-3.0, never copied).
+- The thrust calibration on the official split's training flights (reading included).
+
+Medians of --repeats; the machines are shared and noisy, so the ratios are what to read.
+
+    python -m quadlab.experiments.benchmarks.bench_flightlogs [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import statistics
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+SHARED = Path(__file__).resolve().parents[2].parent / "shared"
+LOGS = SHARED / "flight-logs"
+
+
+def _median(fn, repeats: int) -> float:
+    out = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return statistics.median(out)
+
+
+def _load(path: Path, name: str):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)  # type: ignore[union-attr]
+    return mod
+
+
+def _firmware_decoder(tmp: Path):
+    tars = sorted((SHARED / "crazyflie-firmware").glob("crazyflie-firmware-*.tar.gz"))
+    if not tars:
+        return None
+    with tarfile.open(tars[0]) as tf:
+        member = next(m for m in tf.getmembers() if m.name.endswith("tools/usdlog/cfusdlog.py"))
+        tf.extract(member, tmp, filter="data")
+        return _load(tmp / member.name, "cfusdlog")
+
+
+def main(argv: list[str] | None = None) -> None:
+    from quadlab.control.calibration import fit_thrust
+    from quadlab.control.errors import FlightLogError
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.flightlogs.splits import split
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args(argv)
+    nb = LOGS / "nanobench" / "mellinger_B9_trefoil_fast_rep3.csv.gz"  # 34.9 s
+    usd = LOGS / "crazypad" / "motor" / "normal_E8_log00"  # 25.7 s
+    score = _load(LOGS / "score_replay.py", "score_replay")
+    read_log(nb)  # imports outside the timings
+    rows = []
+    ours = _median(lambda: read_log(nb), args.repeats)
+    peer = _median(lambda: score.read_log(str(nb)), args.repeats)
+    rows.append(("NanoBench CSV, 34.9 s", ours, "score_replay.read_log", peer))
+    with tempfile.TemporaryDirectory() as tmp:
+        dec = _firmware_decoder(Path(tmp))
+        ours = _median(lambda: read_log(usd), args.repeats)
+        peer = _median(lambda: dec.decode(str(usd)), args.repeats) if dec else float("nan")
+        rows.append(("micro-SD log, 25.7 s", ours, "firmware cfusdlog.decode", peer))
+    train, _ = split(LOGS / "nanobench")
+
+    def calibrate() -> None:
+        recs = []
+        for p in train:
+            try:
+                recs.append(read_log(p))
+            except FlightLogError:
+                pass
+        fit_thrust(recs)
+
+    cal = _median(calibrate, max(1, args.repeats // 3))
+    print(f"{'task':28s} {'quadlab s':>10s} {'peer':28s} {'peer s':>8s} {'ratio':>6s}")
+    for task, a, name, b in rows:
+        print(f"{task:28s} {a:10.4f} {name:28s} {b:8.4f} {a / b:6.2f}")
+    print(
+        f"{'thrust calibration, ' + str(len(train)) + ' flights':28s} {cal:10.3f} (reading included)"
+    )
+
+
+if __name__ == "__main__":
+    main()
