@@ -11,7 +11,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-IMPORT_NAMES = {"python-fcl": "fcl", "dask[distributed]": "distributed", "pytest-xdist": "xdist"}
+IMPORT_NAMES = {
+    "python-fcl": "fcl",
+    "dask[distributed]": "distributed",
+    "pytest-xdist": "xdist",
+    "pyyaml": "yaml",
+}
 
 
 def _declared() -> list[str]:
