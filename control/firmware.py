@@ -227,6 +227,15 @@ class FirmwareController:
         m.roll = m.pitch = m.quat = fw.modeDisable
         m.yaw = fw.modeAbs
 
+    def set_position(self, pos: Any, yaw: float) -> None:
+        """A position-only setpoint as cflib's ``send_position_setpoint`` streams it
+        (the commander's position packet): position (3,) m, yaw (rad), no velocity or
+        acceleration feed-forward."""
+        fw, m = self._fw, self._mode
+        self.set_full_state(pos, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), yaw, (0, 0, 0))
+        m.x = m.y = m.z = fw.modeAbs
+        m.yaw = fw.modeAbs
+
     def _set_rates(self, omega: Any) -> None:
         """Setpoint body rates from omega (3,) rad/s (the firmware takes deg/s)."""
         r = self._sp_rate

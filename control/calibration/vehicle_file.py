@@ -19,6 +19,13 @@ import numpy as np
 from quadlab.control.errors import ControlError
 
 FORMAT = "quadlab-vehicle-1"
+FIRMWARE_CUBIC = (-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930)
+"""N per motor in v (V): the firmware's own thrust model for the 2.1+ propellers
+(``platform_defaults_cf2.h``, VMOTOR2THRUST0..3), which its battery compensation inverts."""
+FIRMWARE_THRUST_MIN = 0.012817578393224994
+"""N per motor: below this the firmware's compensation gives zero duty (THRUST_MIN)."""
+_V = np.linspace(0.0, 5.0, 5001)
+_F = np.polynomial.polynomial.polyval(_V, FIRMWARE_CUBIC)
 FULL_BATTERY = 4.2
 """V: a charged LiPo cell, the top of the range the thrust curve must rise over."""
 
@@ -41,6 +48,16 @@ class VehicleFile:
     def thrust(self, v: np.ndarray) -> np.ndarray:
         """N per motor at v = vbat x duty / 65535 (V)."""
         return np.polynomial.polynomial.polyval(np.asarray(v, dtype=float), self.thrust_cubic)
+
+    def rotor_thrust(self, command: np.ndarray, vbat: float) -> np.ndarray:
+        """N per motor that this drone makes of the firmware's thrust commands ``command``
+        (N per motor, the power distribution's output) on a battery at ``vbat`` V: the
+        firmware's battery compensation (``motors.c``) turns a command into the motor
+        voltage its own cubic says gives that thrust (none below THRUST_MIN; at most the
+        battery's, full duty), and this drone's cubic turns that voltage into thrust."""
+        c = np.asarray(command, dtype=float)
+        v = np.minimum(np.interp(c, _F, _V), vbat)
+        return np.where(c < FIRMWARE_THRUST_MIN, 0.0, np.maximum(self.thrust(v), 0.0))
 
     def max_thrust(self, vbat: float) -> float:
         """N: the four motors at full duty on a battery at ``vbat`` V."""

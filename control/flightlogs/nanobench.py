@@ -139,6 +139,7 @@ def read_nanobench(path: str | Path) -> FlightRecord:
     meta = {**meta, "controller_source": how}
     t, pos = t[keep], pos[keep]
     est = block(*ESTIMATE)
+    rates = block("wx_vicon", "wy_vicon", "wz_vicon")
     rec = FlightRecord(
         source=str(path),
         format="nanobench-csv",
@@ -146,6 +147,7 @@ def read_nanobench(path: str | Path) -> FlightRecord:
         position=pos,
         velocity=block("vx", "vy", "vz")[keep],
         quaternion=block("qx", "qy", "qz", "qw")[keep],
+        angular_velocity=None if rates is None else rates[keep],
         estimate_position=None if est is None else est[keep, :3],
         estimate_velocity=None if est is None else est[keep, 3:],
         setpoint_position=sp[keep],

@@ -59,6 +59,7 @@ class FlightRecord:
         t: (N,) s, ascending.
         position, velocity: (N, 3) m, m/s: the motion-capture truth (None without one).
         quaternion: (N, 4) [x, y, z, w], body to world (truth), or None.
+        angular_velocity: (N, 3) rad/s, body rates (truth), or None.
         estimate_position, estimate_velocity: (N, 3) the on-board estimate, or None.
         setpoint_position: (N, 3) m, the position setpoint the controller was given, or None.
         setpoint_velocity: (N, 3) m/s feed-forward where the log holds it, else None.
@@ -77,6 +78,7 @@ class FlightRecord:
     position: np.ndarray | None = None
     velocity: np.ndarray | None = None
     quaternion: np.ndarray | None = None
+    angular_velocity: np.ndarray | None = None
     estimate_position: np.ndarray | None = None
     estimate_velocity: np.ndarray | None = None
     setpoint_position: np.ndarray | None = None

@@ -31,7 +31,7 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-COMPUTING = ("plan", "trajectory", "fly", "certify", "compare", "export", "sweep")
+COMPUTING = ("plan", "trajectory", "fly", "certify", "compare", "export", "sweep", "replay")
 """Commands that run the compiled kernels (compiled first, with a word, when not cached)."""
 
 
@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
         log,
         maps,
         plan,
+        replay,
         sweep,
         trajectory,
     )
@@ -57,7 +58,19 @@ def build_parser() -> argparse.ArgumentParser:
         "a failed flight, an optimiser that did not converge); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (maps, plan, trajectory, fly, certify, compare, export, sweep, log, calibrate):
+    for command in (
+        maps,
+        plan,
+        trajectory,
+        fly,
+        certify,
+        compare,
+        export,
+        sweep,
+        log,
+        replay,
+        calibrate,
+    ):
         command.register(sub)
     return parser
 

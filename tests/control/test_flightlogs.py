@@ -189,3 +189,63 @@ def test_a_bad_vehicle_file_is_named(change, words, tmp_path):
     (tmp_path / "v.json").write_text(json.dumps(doc))
     with pytest.raises(ControlError, match=words):
         read_vehicle(tmp_path / "v.json")
+
+
+@pytest.fixture(scope="module")
+def calibrated():
+    """The thrust curve fitted on the official split's training flights, as a vehicle
+    file (skips without the shared logs)."""
+    from pathlib import Path
+
+    from quadlab.control.calibration import fit_thrust, to_vehicle_file
+
+    folder = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
+    if not folder.is_dir():
+        pytest.skip(f"no NanoBench flights at {folder}")
+    train, _ = split(folder)
+    recs = []
+    for p in train:
+        try:
+            recs.append(read_log(p))
+        except FlightLogError:
+            pass
+    return to_vehicle_file(fit_thrust(recs))
+
+
+def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
+    firmware, flight_log, calibrated, tmp_path, capsys
+):
+    """A held-out Mellinger flight replayed with the calibrated thrust: the simulation
+    starts from the logged state and is never reset (no step beyond 5 m/s x dt), covers
+    the acceptance check's airborne window, and hangs below its setpoint as the real drone
+    does (9-11 cm; the default vehicle's 0.12 N per command held it near 0). Measured:
+    0.093 m RMS against Vicon (0.124 m with the default vehicle), real/simulated tracking
+    0.266/0.287 m; bounds 0.11 m and 20 % (the issue's 4 cm needs the motor lag, delay and
+    drag fitted too: not yet)."""
+    import importlib.util
+
+    log = flight_log(NB + "mellinger_B9_trefoil_slow_rep2.csv.gz")
+    (tmp_path / "v.json").write_text(json.dumps(calibrated.as_dict()))
+    sim = tmp_path / "sim.csv"
+    args = ["replay", str(log), "--vehicle", str(tmp_path / "v.json"), "--csv", str(sim)]
+    assert main([*args, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["controller"] == "mellinger" and not doc["diverged"]
+    assert doc["position_rmse_m"] <= 0.11
+    assert doc["tracking_rms_sim_m"] == pytest.approx(doc["tracking_rms_real_m"], rel=0.2)
+    # the acceptance check's own scoring of the CSV agrees
+    spec = importlib.util.spec_from_file_location(
+        "score_replay", log.parents[1] / "score_replay.py"
+    )
+    score = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(score)
+    s = score.score(str(log), str(sim))
+    assert s["jump_m"] <= 0.005 and s["cover"] >= 0.98
+    assert s["rmse_m"] == pytest.approx(doc["position_rmse_m"], rel=0.02)
+    # the z offset below the setpoint, real against simulated, over the window
+    rec = read_log(log)
+    table = np.genfromtxt(sim, delimiter=",", names=True)
+    w = (rec.t >= table["t"][0]) & (rec.t <= table["t"][-1])
+    real_dz = np.mean(rec.position[w, 2] - rec.setpoint_position[w, 2])
+    sim_dz = np.mean(np.interp(rec.t[w], table["t"], table["z"]) - rec.setpoint_position[w, 2])
+    assert real_dz < -0.08 and abs(sim_dz - real_dz) < 0.03

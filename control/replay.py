@@ -1,0 +1,192 @@
+"""Replaying a recorded flight: its logged setpoints streamed into the firmware's own
+controller, flying quadlab's plant from the logged state, free-running.
+
+From the start of the log's airborne phase to its end, the firmware ticks at 1 kHz; each
+tick the controller gets the setpoint logged last before it (position only, as the
+NanoBench flights streamed them: ``FirmwareController.set_position``), the yaw the flight
+started with, and the simulated state (or, with ``estimate_error``, the simulated state
+plus the logged estimate's error against motion capture at that time). The plant starts
+from the logged position, velocity, attitude and body rates and is never reset to or
+blended with the log. With a calibrated vehicle (``calibration.VehicleFile``) the
+firmware's commands become this drone's thrust through the battery compensation at the
+logged battery voltage (``VehicleFile.rotor_thrust``); without one, through quadlab's
+default motor model (65535 = 0.12 N, as the firmware believes).
+
+``ReplayResult.metrics`` compares the simulation with the real flight over the whole
+replay window (not a chosen piece of it): position RMSE and maximum, per axis, over the
+first 10 s, and the RMS tracking error (position minus setpoint), real and simulated.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from quadlab.control import _kernels as K
+from quadlab.control.errors import FlightLogError
+from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
+from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
+
+FIRMWARE_MASS = 0.029
+"""kg: the mass the firmware's controllers believe on a Crazyflie 2.x by default (CF_MASS,
+``platform_defaults_cf2.h``): what the logged drone's Mellinger used."""
+RUNAWAY_SPEED = 20.0
+"""m/s: a replay faster than this has diverged and stops."""
+
+
+@dataclass(frozen=True, eq=False)
+class ReplayResult:
+    """A replay: times t (M,) s on the log's clock, simulated states (M, 17), the rotor
+    thrusts (M, 4) N, the replay window (start, end) s, the comparison figures, and
+    whether the flight diverged (stopped early)."""
+
+    t: np.ndarray
+    states: np.ndarray
+    thrusts: np.ndarray
+    window: tuple[float, float]
+    metrics: dict[str, Any] = field(default_factory=dict)
+    controller: str = ""
+    diverged: bool = False
+    wall_time: float = 0.0
+
+    def table(self) -> tuple[list[str], np.ndarray]:
+        """(columns, rows) for the replay CSV: t, x, y, z, vx, vy, vz, then the attitude
+        quaternion qx, qy, qz, qw, the body rates wx, wy, wz and the rotor thrusts f1..f4."""
+        cols = ["t", "x", "y", "z", "vx", "vy", "vz", "qx", "qy", "qz", "qw", "wx", "wy", "wz"]
+        cols += ["f1", "f2", "f3", "f4"]
+        return cols, np.column_stack([self.t, self.states[:, :13], self.thrusts])
+
+
+def _hold(t_log: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """values (N, ...) logged at t_log, held from each sample to the next, at times t."""
+    k = np.clip(np.searchsorted(t_log, t, side="right") - 1, 0, len(t_log) - 1)
+    return values[k]
+
+
+def replay(
+    rec: FlightRecord,
+    controller: str | None = None,
+    vehicle: Any = None,
+    *,
+    estimate_error: bool = False,
+    plant: VehicleParams = CRAZYFLIE,
+) -> ReplayResult:
+    """Replay ``rec`` (see the module's docstring).
+
+    Args:
+        rec: a FlightRecord with motion capture, setpoints and an airborne phase.
+        controller: a firmware controller name; default the log's.
+        vehicle: a ``calibration.VehicleFile`` (its mass and thrust curve), or None for
+            quadlab's default vehicle and motor model.
+        estimate_error: let the controller see the logged estimate's error.
+        plant: the rigid body's other parameters (inertia, arm, drag, motor lag).
+
+    Raises:
+        FlightLogError: the log lacks what a replay needs (named), or names no controller.
+    """
+    t0w = time.perf_counter()
+    for name in ("position", "velocity", "quaternion", "setpoint_position"):
+        if getattr(rec, name) is None:
+            raise FlightLogError(
+                f"{rec.source}: no {name}: a replay needs motion capture and setpoints"
+            )
+    name = controller or rec.controller
+    if name is None:
+        raise FlightLogError(f"{rec.source}: the log names no controller: give one")
+    air = rec.phase("airborne")
+    if air is None:
+        raise FlightLogError(f"{rec.source}: no airborne phase to replay")
+    body = plant if vehicle is None else plant.with_changes(mass=vehicle.mass)
+    p = body.vector(np.ones(4))
+    fc = FirmwareController(name, body.with_changes(mass=FIRMWARE_MASS))
+    dt = 1.0 / FIRMWARE_RATE
+    n = math.floor((air.end - air.start) * FIRMWARE_RATE)
+    t = air.start + np.arange(n + 1) * dt
+    k0 = int(np.searchsorted(rec.t, air.start))
+    s = np.zeros(17)
+    s[0:3], s[3:6] = rec.position[k0], rec.velocity[k0]
+    q = rec.quaternion[k0]
+    s[6:10] = q / np.linalg.norm(q)
+    if rec.angular_velocity is not None and np.all(np.isfinite(rec.angular_velocity[k0])):
+        s[10:13] = rec.angular_velocity[k0]
+    s[13:17] = body.hover_rotor_speed
+    qx, qy, qz, qw = s[6:10]
+    yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    sp = _hold(rec.t, rec.setpoint_position, t)
+    vb = _hold(rec.t, rec.vbat, t) if rec.vbat is not None else np.full(len(t), 3.7)
+    err = np.zeros((len(t), 13))
+    if estimate_error and rec.estimate_position is not None:
+        err[:, 0:3] = _hold(rec.t, rec.estimate_position - rec.position, t)
+        if rec.estimate_velocity is not None:
+            err[:, 3:6] = _hold(rec.t, rec.estimate_velocity - rec.velocity, t)
+    states = np.empty((len(t), 17))
+    thrusts = np.zeros((len(t), 4))
+    states[0] = s
+    wind = np.zeros(3)
+    done = len(t)
+    diverged = False
+    last_sp = None
+    for k in range(len(t) - 1):
+        fc.set_state(K.measured(states, k, 0, err[k]))
+        if last_sp is None or not np.array_equal(sp[k], last_sp):
+            fc.set_position(sp[k], yaw)
+            last_sp = sp[k]
+        cmd = fc.step(k)
+        f = cmd if vehicle is None else vehicle.rotor_thrust(cmd, float(vb[k]))
+        thrusts[k] = f
+        s, code = K.plant_step(s, f, p, wind, dt, 1, RUNAWAY_SPEED)
+        states[k + 1] = s
+        if code == K.STATUS_DIVERGED:
+            diverged, done = True, k + 2
+            break
+    thrusts[done - 1] = thrusts[max(done - 2, 0)]
+    res = ReplayResult(
+        t[:done],
+        states[:done],
+        thrusts[:done],
+        (float(t[0]), float(t[done - 1])),
+        controller=name,
+        diverged=diverged,
+    )
+    metrics = compare(rec, res)
+    return ReplayResult(
+        res.t,
+        res.states,
+        res.thrusts,
+        res.window,
+        metrics,
+        name,
+        diverged,
+        time.perf_counter() - t0w,
+    )
+
+
+def compare(rec: FlightRecord, res: ReplayResult) -> dict[str, Any]:
+    """The replay against the real flight at the log's samples inside the replay window:
+    position RMSE and maximum (m), per axis and over the first 10 s, and the RMS tracking
+    error (position minus setpoint), real and simulated (m)."""
+    w = (rec.t >= res.window[0]) & (rec.t <= res.window[1])
+    tt = rec.t[w]
+    sim = np.column_stack([np.interp(tt, res.t, res.states[:, i]) for i in range(3)])
+    real, sp = rec.position[w], rec.setpoint_position[w]
+    e = sim - real
+    first = tt <= tt[0] + 10.0
+
+    def rms(a: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum(a**2, axis=1)))) if len(a) else float("nan")
+
+    return {
+        "window_s": [res.window[0], res.window[1]],
+        "samples": len(tt),
+        "position_rmse_m": rms(e),
+        "position_max_m": float(np.linalg.norm(e, axis=1).max()),
+        "position_rmse_axis_m": [float(np.sqrt(np.mean(e[:, i] ** 2))) for i in range(3)],
+        "position_rmse_first_10s_m": rms(e[first]),
+        "tracking_rms_real_m": rms(real - sp),
+        "tracking_rms_sim_m": rms(sim - sp),
+        "diverged": res.diverged,
+    }

@@ -1,0 +1,114 @@
+"""``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error] [--csv SIM.csv]
+[--plot P.png] [--json]``: a recorded flight's setpoints flown again by the firmware's
+controller on quadlab's plant, and the simulation against the real flight
+(``control.replay``)."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from quadlab.experiments.results import strict_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``replay`` command."""
+    from quadlab.control.firmware import FIRMWARE_CONTROLLERS
+
+    p = sub.add_parser(
+        "replay",
+        help="replay a recorded flight's setpoints through the firmware's controller on "
+        "quadlab's plant; simulated against real",
+    )
+    p.add_argument("log", metavar="LOG", help="a NanoBench flight (CSV, plain or .gz)")
+    p.add_argument("--vehicle", default=None, metavar="V.json", help="a calibrated vehicle file")
+    p.add_argument(
+        "--controller",
+        default=None,
+        choices=FIRMWARE_CONTROLLERS,
+        help="the firmware controller (default: the log's)",
+    )
+    p.add_argument(
+        "--estimate-error",
+        action="store_true",
+        help="the controller sees the logged estimate's error against motion capture",
+    )
+    p.add_argument(
+        "--csv",
+        default=None,
+        metavar="SIM.csv",
+        help="write the simulated states: t (the log's clock), x, y, z, vx, vy, vz, the "
+        "quaternion, body rates and rotor thrusts",
+    )
+    p.add_argument(
+        "--plot", default=None, metavar="P.png", help="real and simulated paths and z(t)"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_replay)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from quadlab.control.calibration import read_vehicle
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.replay import replay
+
+    vehicle = read_vehicle(args.vehicle) if args.vehicle else None
+    rec = read_log(args.log)
+    res = replay(rec, args.controller, vehicle, estimate_error=args.estimate_error)
+    if args.csv:
+        cols, rows = res.table()
+        np.savetxt(args.csv, rows, delimiter=",", header=",".join(cols), comments="", fmt="%.9f")
+    if args.plot:
+        _plot(rec, res, args.plot)
+    m = res.metrics
+    doc = {
+        "log": args.log,
+        "controller": res.controller,
+        "vehicle": args.vehicle,
+        **m,
+        "replay_wall_time_s": res.wall_time,
+    }
+    if args.json:
+        print(strict_json(doc))
+    else:
+        ax = ", ".join(f"{v:.3f}" for v in m["position_rmse_axis_m"])
+        print(
+            f"{rec.source} ({res.controller}, {res.window[1] - res.window[0]:.1f} s airborne): "
+            f"simulated against real {m['position_rmse_m']:.3f} m RMS (x, y, z {ax}), "
+            f"{m['position_max_m']:.3f} m at most, {m['position_rmse_first_10s_m']:.3f} m over "
+            f"the first 10 s; tracking error RMS real {m['tracking_rms_real_m']:.3f} m, "
+            f"simulated {m['tracking_rms_sim_m']:.3f} m" + (" (DIVERGED)" if res.diverged else "")
+        )
+    return 1 if res.diverged else 0
+
+
+def _plot(rec, res, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    w = (rec.t >= res.window[0]) & (rec.t <= res.window[1])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    a.plot(rec.position[w, 0], rec.position[w, 1], label="real (motion capture)")
+    a.plot(res.states[:, 0], res.states[:, 1], label="simulated", alpha=0.8)
+    a.plot(rec.setpoint_position[w, 0], rec.setpoint_position[w, 1], ":", label="setpoint")
+    a.set_xlabel("x (m)")
+    a.set_ylabel("y (m)")
+    a.set_aspect("equal", adjustable="datalim")
+    a.legend(fontsize=8)
+    t0 = res.window[0]
+    b.plot(rec.t[w] - t0, rec.position[w, 2], label="real")
+    b.plot(res.t - t0, res.states[:, 2], label="simulated", alpha=0.8)
+    b.plot(rec.t[w] - t0, rec.setpoint_position[w, 2], ":", label="setpoint")
+    b.set_xlabel("t (s) from the replay's start")
+    b.set_ylabel("z (m)")
+    b.legend(fontsize=8)
+    fig.suptitle(
+        f"{rec.source.split('/')[-1]}: replay ({res.controller}); data: NanoBench (Ullah and "
+        "Baca 2026, BSD-3)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
