@@ -147,3 +147,28 @@ def test_export_of_the_flight_ready_trajectory_records_its_certificate(tmp_path)
     assert doc["crazyflie"]["pieces"] <= 31
     for name, f in doc["flights"].items():
         assert f["keeps_margin"] and not f["left_bounds"], name
+    # every file records the certificate: export.json, the CSV's record line, the JSON
+    # beside the Crazyflie file; and a file exported again keeps its own record
+    from quadlab.trajopt.trajectory_files import read_record
+
+    cert = doc["certificate"]
+    assert cert["setups"] == ["report"] and cert["flight_ready"] and cert["quadlab"]
+    assert cert["worst"]["min_clearance"] == pytest.approx(t["worst_clearance"])
+    assert read_record(out / "trajectory.csv")["certificate"] == cert
+    assert read_record(out / "crazyflie.csv")["certificate"] == cert
+    again = tmp_path / "again"
+    assert (
+        main(
+            [
+                "export",
+                "lab_maze_1",
+                "--trajectory",
+                str(out / "crazyflie.csv"),
+                "--out",
+                str(again),
+            ]
+        )
+        == 0
+    )
+    doc2 = json.loads((again / "export.json").read_text())
+    assert doc2["certificate"] == cert and doc2["record"]["source_file"].endswith("crazyflie.csv")

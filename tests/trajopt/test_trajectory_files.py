@@ -99,3 +99,25 @@ def test_figure8_flies_onboard_relative_to_the_start(firmware, tmp_path, capsys)
     assert out["status"] == "completed" and out["uploaded_pieces"] == 10
     assert out["relative"] and out["max_tracking_error"] < 0.1
     assert out["flight_time"] == pytest.approx(_figure8_pieces()[:, 0].sum(), abs=1.0)
+
+
+def test_certify_takes_relative_files_too(tmp_path, capsys):
+    """certify --relative flies the moved pieces (figure8 from 1.5 m up in the empty room:
+    every flight of the report controller's set stays in the room and settles at the end);
+    without --relative the same file lies at z = 0, on the floor, and is not flight-ready."""
+    f = tmp_path / "figure8.csv"
+    f.write_text(FIGURE8)
+    (tmp_path / "set.json").write_text(json.dumps({"setups": ["report"], "samples": 0}))
+    args = [
+        "certify",
+        "empty_room",
+        "--trajectory",
+        str(f),
+        "--scenarios",
+        str(tmp_path / "set.json"),
+    ]
+    assert main([*args, "--relative", "--start", "2.5", "2.5", "1.5", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["flight_ready"] and all(r["inside_room"] for r in doc["rows"])
+    assert main([*args, "--json"]) == 1
+    assert not json.loads(capsys.readouterr().out)["flight_ready"]
