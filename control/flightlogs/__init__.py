@@ -10,7 +10,7 @@ Data 9(6):79, 2024; MIT), in ``../shared/flight-logs`` with their licences.
 """
 
 from quadlab.control.flightlogs.nanobench import read_nanobench
-from quadlab.control.flightlogs.read import read_log
+from quadlab.control.flightlogs.read import read_log, read_usable
 from quadlab.control.flightlogs.record import PHASES, FlightRecord, Phase, Repair, SignalInfo
 from quadlab.control.flightlogs.simulated import from_flight_log
 from quadlab.control.flightlogs.usdlog import decode_usdlog, read_usdlog
@@ -25,5 +25,6 @@ __all__ = [
     "from_flight_log",
     "read_log",
     "read_nanobench",
+    "read_usable",
     "read_usdlog",
 ]

@@ -26,3 +26,29 @@ def read_log(path: str | Path) -> FlightRecord:
         f"{path}: neither a NanoBench CSV (header 't,px,py,pz,...', plain or gzip) nor a "
         "Crazyflie micro-SD log (first byte 0xBC)"
     )
+
+
+def read_usable(
+    paths: list[str | Path], needs: tuple[str, ...] = ("position", "duty", "vbat")
+) -> tuple[list[FlightRecord], list[str]]:
+    """(records, left out): the flights of ``paths`` that hold the signals ``needs``
+    (FlightRecord field names), and for each other one why it was left out (it never flew,
+    or lacks a signal). A path that does not exist, or is not a flight log, still raises."""
+    out: list[FlightRecord] = []
+    skipped: list[str] = []
+    for p in paths:
+        if not Path(p).is_file():
+            raise FlightLogError(f"{p}: no such file")
+        try:
+            rec = read_log(p)
+        except FlightLogError as exc:
+            if "no airborne phase" not in str(exc):
+                raise
+            skipped.append(str(exc))
+            continue
+        lacking = [n for n in needs if getattr(rec, n) is None]
+        if lacking:
+            skipped.append(f"{p}: no {lacking[0]} (needed: {', '.join(needs)})")
+        else:
+            out.append(rec)
+    return out, skipped

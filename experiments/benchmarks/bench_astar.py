@@ -18,13 +18,13 @@ import itertools
 import json
 import math
 import resource
-import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from quadlab.experiments.benchmarks.timing import median_time
 
 DEFAULT_MAP = Path(__file__).resolve().parents[2].parent / "shared" / "maps" / "test_maze.json"
 
@@ -126,15 +126,6 @@ def _fresh(method: str, map_path: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
-
-
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--map", default=str(DEFAULT_MAP))
@@ -154,18 +145,18 @@ def main(argv: list[str] | None = None) -> None:
     _, kcost, kexp = best_first_search(grid.occupied, grid.resolution, si, gi, 1.0, no_cost, 0.0)
     hcost, hexp = heapq_astar(grid.occupied, 0.11, s, g)
     rows = {
-        "quadlab plan() (grid + search + checks)": _median_time(lambda: plan(w), args.repeats),
-        "quadlab search core only": _median_time(
+        "quadlab plan() (grid + search + checks)": median_time(lambda: plan(w), args.repeats),
+        "quadlab search core only": median_time(
             lambda: best_first_search(grid.occupied, grid.resolution, si, gi, 1.0, no_cost, 0.0),
             args.repeats,
         ),
-        "plain heapq A*": _median_time(
+        "plain heapq A*": median_time(
             lambda: heapq_astar(grid.occupied, 0.11, s, g), max(3, args.repeats // 5)
         ),
     }
     try:
         mcost = mcp_geometric(grid.occupied, 0.11, s, g)
-        rows["scikit-image MCP_Geometric"] = _median_time(
+        rows["scikit-image MCP_Geometric"] = median_time(
             lambda: mcp_geometric(grid.occupied, 0.11, s, g), args.repeats
         )
     except ImportError:

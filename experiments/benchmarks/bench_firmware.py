@@ -14,14 +14,13 @@ every 10 ticks, logging) is what remains of the measured flight. Medians of --re
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 from quadlab.control import CRAZYFLIE, State
 from quadlab.control import _kernels as K
 from quadlab.control.firmware import FirmwareController, firmware_module
 from quadlab.control.loops import FlightSetup, Link, fly
+from quadlab.experiments.benchmarks.timing import median_time
 from quadlab.trajopt import min_snap
 
 
@@ -31,15 +30,6 @@ def flight_10s():
     w = np.vstack([[0, 0, 1], rng.uniform([-2, -2, 0.7], [2, 2, 1.8], (6, 3))])
     tr = min_snap(w, speed=1.0)
     return min_snap(w, tr.durations * 10.0 / tr.duration)
-
-
-def _median_time(fn, repeats: int) -> float:
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return statistics.median(out)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -62,7 +52,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"trajectory: {tr.duration:.1f} s, {tr.num_segments} pieces; medians of {args.repeats}")
     walls = {}
     for name, s in setups.items():
-        walls[name] = _median_time(lambda s=s: fly(tr, None, s, t_final=tf), args.repeats)
+        walls[name] = median_time(lambda s=s: fly(tr, None, s, t_final=tf), args.repeats)
     base = walls["direct:report (compiled, 500 Hz)"]
     for name, w in walls.items():
         print(
@@ -100,10 +90,10 @@ def main(argv: list[str] | None = None) -> None:
 
     total = walls["onboard:mellinger"] / ticks
     parts = {
-        "firmware calls (controller, power distribution, cap)": _median_time(firmware_only, 3)
+        "firmware calls (controller, power distribution, cap)": median_time(firmware_only, 3)
         / ticks,
-        "state into the firmware's structs (set_state)": _median_time(conversion, 3) / ticks,
-        "plant step (compiled RK4, 1 ms)": _median_time(plant, 3) / ticks,
+        "state into the firmware's structs (set_state)": median_time(conversion, 3) / ticks,
+        "plant step (compiled RK4, 1 ms)": median_time(plant, 3) / ticks,
     }
     print(f"per tick of onboard:mellinger: {total * 1e6:.1f} us in all")
     for n, v in parts.items():

@@ -18,23 +18,14 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import statistics
 import tarfile
 import tempfile
-import time
 from pathlib import Path
+
+from quadlab.experiments.benchmarks.timing import median_time
 
 SHARED = Path(__file__).resolve().parents[2].parent / "shared"
 LOGS = SHARED / "flight-logs"
-
-
-def _median(fn, repeats: int) -> float:
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return statistics.median(out)
 
 
 def _load(path: Path, name: str):
@@ -56,8 +47,7 @@ def _firmware_decoder(tmp: Path):
 
 def main(argv: list[str] | None = None) -> None:
     from quadlab.control.calibration import fit_thrust
-    from quadlab.control.errors import FlightLogError
-    from quadlab.control.flightlogs import read_log
+    from quadlab.control.flightlogs import read_log, read_usable
     from quadlab.control.flightlogs.splits import split
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -68,26 +58,20 @@ def main(argv: list[str] | None = None) -> None:
     score = _load(LOGS / "score_replay.py", "score_replay")
     read_log(nb)  # imports outside the timings
     rows = []
-    ours = _median(lambda: read_log(nb), args.repeats)
-    peer = _median(lambda: score.read_log(str(nb)), args.repeats)
+    ours = median_time(lambda: read_log(nb), args.repeats)
+    peer = median_time(lambda: score.read_log(str(nb)), args.repeats)
     rows.append(("NanoBench CSV, 34.9 s", ours, "score_replay.read_log", peer))
     with tempfile.TemporaryDirectory() as tmp:
         dec = _firmware_decoder(Path(tmp))
-        ours = _median(lambda: read_log(usd), args.repeats)
-        peer = _median(lambda: dec.decode(str(usd)), args.repeats) if dec else float("nan")
+        ours = median_time(lambda: read_log(usd), args.repeats)
+        peer = median_time(lambda: dec.decode(str(usd)), args.repeats) if dec else float("nan")
         rows.append(("micro-SD log, 25.7 s", ours, "firmware cfusdlog.decode", peer))
     train, _ = split(LOGS / "nanobench")
 
     def calibrate() -> None:
-        recs = []
-        for p in train:
-            try:
-                recs.append(read_log(p))
-            except FlightLogError:
-                pass
-        fit_thrust(recs)
+        fit_thrust(read_usable(train)[0])
 
-    cal = _median(calibrate, max(1, args.repeats // 3))
+    cal = median_time(calibrate, max(1, args.repeats // 3))
     print(f"{'task':28s} {'quadlab s':>10s} {'peer':28s} {'peer s':>8s} {'ratio':>6s}")
     for task, a, name, b in rows:
         print(f"{task:28s} {a:10.4f} {name:28s} {b:8.4f} {a / b:6.2f}")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from quadlab.experiments.results import strict_json
 
@@ -38,31 +37,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_calibrate)
 
 
-def _usable(paths: list[str]) -> tuple[list, list[str]]:
-    from quadlab.control.errors import FlightLogError
-    from quadlab.control.flightlogs import read_log
-
-    out, skipped = [], []
-    for p in paths:
-        try:
-            rec = read_log(p)
-            if rec.position is None or rec.duty is None or rec.vbat is None:
-                raise FlightLogError(f"{p}: no motion capture, duty or battery to fit")
-            out.append(rec)
-        except FlightLogError as exc:
-            if not Path(p).exists():
-                raise
-            skipped.append(str(exc))
-    return out, skipped
-
-
 def _calibrate(args: argparse.Namespace) -> int:
     from quadlab.control.calibration import fit_thrust, to_vehicle_file
     from quadlab.control.calibration.thrust import NANOBENCH_MASS
     from quadlab.control.errors import FlightLogError
+    from quadlab.control.flightlogs import read_usable
 
-    train, skipped = _usable(args.logs)
-    test, skipped_test = _usable(args.holdout)
+    train, skipped = read_usable(args.logs)
+    test, skipped_test = read_usable(args.holdout)
     for line in skipped + skipped_test:
         print(f"quadlab: left out: {line}", file=sys.stderr)
     if not train:

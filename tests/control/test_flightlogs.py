@@ -202,14 +202,10 @@ def calibrated():
     folder = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
     if not folder.is_dir():
         pytest.skip(f"no NanoBench flights at {folder}")
+    from quadlab.control.flightlogs import read_usable
+
     train, _ = split(folder)
-    recs = []
-    for p in train:
-        try:
-            recs.append(read_log(p))
-        except FlightLogError:
-            pass
-    return to_vehicle_file(fit_thrust(recs))
+    return to_vehicle_file(fit_thrust(read_usable(train)[0]))
 
 
 def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
