@@ -486,11 +486,14 @@ def certify(
         raise ControlError(f"goal must be 3 finite numbers (m), got {np.asarray(goal).tolist()}")
     spec = spec or ScenarioSpec()
     scen = spec.scenarios()
-    refused = _not_uploadable(trajectory, scen)
-    flown = [s for s in scen if not (refused and FlightSetup.parse(s.setup).loop == "onboard")]
-    logs = iter(
-        simulate_batch([s.job(trajectory, world, model) for s in flown], processes=processes)
-    )
+    uploaded, refused = _upload(trajectory, scen)
+
+    def onboard(s: Scenario) -> bool:
+        return FlightSetup.parse(s.setup).loop == "onboard"
+
+    flown = [s for s in scen if not (refused and onboard(s))]
+    jobs = [s.job(uploaded if onboard(s) else trajectory, world, model) for s in flown]
+    logs = iter(simulate_batch(jobs, processes=processes))
 
     def reached(log: Any) -> bool:
         if g is None or not len(log.positions):
@@ -500,7 +503,7 @@ def certify(
         )
 
     def result(s: Scenario) -> ScenarioResult:
-        if refused and FlightSetup.parse(s.setup).loop == "onboard":
+        if refused and onboard(s):
             return ScenarioResult(s, NOT_UPLOADABLE, np.nan, np.nan, True, False, reason=refused)
         log = next(logs)
         return ScenarioResult(
@@ -518,17 +521,19 @@ def certify(
     return Certificate(margin, results, world, spec, model)
 
 
-def _not_uploadable(trajectory: Any, scenarios: list[Scenario]) -> str:
-    """Why the onboard scenarios cannot fly ``trajectory`` (the Crazyflie cannot hold it:
-    ``loops.upload_rows`` refuses it), or '' when they can or there are none. The refusal
-    is the trajectory's, so the other loops still fly and the certificate names it."""
-    from quadlab.control.loops import upload_rows
-    from quadlab.trajopt import ExportRefused
+def _upload(trajectory: Any, scenarios: list[Scenario]) -> tuple[Any, str]:
+    """(what the onboard scenarios fly, why they cannot): the trajectory as the Crazyflie
+    holds it (``trajopt.exports.fit_crazyflie``: refit once here, not once per scenario)
+    and '', or the trajectory and the refusal when no refit fits its memory. The refusal is
+    the trajectory's, so the other loops still fly and the certificate names it."""
+    from quadlab.trajopt import ExportRefused, PiecewisePolynomial
+    from quadlab.trajopt.exports import fit_crazyflie
 
-    if not any(FlightSetup.parse(s.setup).loop == "onboard" for s in scenarios):
-        return ""
+    if not isinstance(trajectory, PiecewisePolynomial) or not any(
+        FlightSetup.parse(s.setup).loop == "onboard" for s in scenarios
+    ):
+        return trajectory, ""
     try:
-        upload_rows(trajectory)
+        return fit_crazyflie(trajectory).trajectory, ""
     except ExportRefused as exc:
-        return f"cannot be uploaded: {exc}"
-    return ""
+        return trajectory, f"cannot be uploaded: {exc}"
