@@ -165,7 +165,18 @@ def read_trajectory(path: str | Path) -> PiecewisePolynomial:
     """A trajectory file made elsewhere, told by its header: an exchange CSV (``write_csv``:
     through its samples, ``from_samples``) or a Crazyflie piece file (any of the variants in
     the module's docstring)."""
+    return _trajectory(_Lines(Path(path)))
+
+
+def read_trajectory_and_record(
+    path: str | Path,
+) -> tuple[PiecewisePolynomial, dict[str, Any] | None]:
+    """``read_trajectory`` and ``read_record`` of one file, read once."""
     lines = _Lines(Path(path))
+    return _trajectory(lines), _record(lines)
+
+
+def _trajectory(lines: _Lines) -> PiecewisePolynomial:
     header = _normal(lines.header)
     if header == CSV_HEADER:
         table = lines.table(len(CSV_HEADER.split(",")), "exchange CSV")
@@ -184,8 +195,12 @@ def read_trajectory(path: str | Path) -> PiecewisePolynomial:
 def read_record(path: str | Path) -> dict[str, Any] | None:
     """The record a trajectory file keeps (the exchange CSV's ``# quadlab:`` line, or the
     JSON beside a Crazyflie piece file), or None when it keeps none."""
-    path = Path(path)
-    for line in _Lines(path).comments:
+    return _record(_Lines(Path(path)))
+
+
+def _record(lines: _Lines) -> dict[str, Any] | None:
+    path = lines.path
+    for line in lines.comments:
         if line.startswith(RECORD_PREFIX.strip()):
             return _parse_record(line[len(RECORD_PREFIX.strip()) :], str(path))
     side = record_path(path)

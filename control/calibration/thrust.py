@@ -23,13 +23,13 @@ bootstrap (the samples of one flight are correlated, so flights are resampled).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from quadlab.control.calibration.vehicle_file import FIRMWARE_CUBIC as _CUBIC
 from quadlab.control.errors import FlightLogError
 from quadlab.control.flightlogs.metrics import (
-    GRAVITY,
     fit_window,
     hover_mask,
     rmse,
@@ -37,10 +37,11 @@ from quadlab.control.flightlogs.metrics import (
     vertical_acceleration,
 )
 from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.vehicle import GRAVITY
 
-FIRMWARE_CUBIC = np.array([-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930])
+FIRMWARE_CUBIC = np.asarray(_CUBIC)
 """N per motor: c0..c3 of the firmware's thrust model for the 2.1+ propellers
-(``platform_defaults_cf2.h``, in v = vbat x duty / 65535 V)."""
+(``vehicle_file.FIRMWARE_CUBIC``, in v = vbat x duty / 65535 V)."""
 NANOBENCH_MASS = 0.027
 """kg: the take-off weight the NanoBench paper states for its Crazyflie 2.1."""
 BOOTSTRAP = 200
@@ -55,15 +56,16 @@ def _needs(rec: FlightRecord) -> None:
             )
 
 
-def _rows(rec: FlightRecord) -> tuple[np.ndarray, np.ndarray]:
-    """(A (n, 2), b (n,)) of the fit for one flight: A's columns R33 sum_i F(v_i) and 4 R33."""
+def _rows(rec: FlightRecord) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A (n, 2), b (n,), v (n, 4), vbat (n,)) of the fit for one flight: A's columns R33
+    sum_i F(v_i) and 4 R33, over its samples with every motor running."""
     _needs(rec)
     sel = fit_window(rec) & np.all(rec.duty > 0, axis=1)
     az = vertical_acceleration(rec)[sel]
     v = rec.vbat[sel, None] * rec.duty[sel] / 65535.0
     r33 = tilt_cosine(rec)[sel]
     F = np.polynomial.polynomial.polyval(v, FIRMWARE_CUBIC)
-    return np.column_stack([r33 * F.sum(axis=1), 4.0 * r33]), az + GRAVITY
+    return np.column_stack([r33 * F.sum(axis=1), 4.0 * r33]), az + GRAVITY, v, rec.vbat[sel]
 
 
 @dataclass(frozen=True)
@@ -106,8 +108,7 @@ class ThrustFit:
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
         """N per motor at v = vbat x duty / 65535 (V)."""
-        c = self.thrust_cubic
-        return c[0] + c[1] * v + c[2] * v**2 + c[3] * v**3
+        return np.polynomial.polynomial.polyval(v, self.thrust_cubic)
 
 
 def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> ThrustFit:
@@ -129,7 +130,7 @@ def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> Thr
     boots = []
     for _ in range(BOOTSTRAP if len(parts) > 1 else 0):
         pick = rng.integers(0, len(parts), len(parts))
-        Ab = np.vstack([parts[i][0] for i in pick])
+        Ab = np.vstack([parts[i][0] for i in pick])  # (A, b, v, vbat) per flight
         bb = np.concatenate([parts[i][1] for i in pick])
         boots.append(np.linalg.lstsq(Ab, bb, rcond=None)[0])
     std = np.std(boots, axis=0) if boots else np.full(2, np.nan)
@@ -138,16 +139,17 @@ def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> Thr
             f"the fitted thrust falls with duty (scale {k[0]:.3g}): too few flights, or flights "
             "without vertical motion"
         )
-    sel = [fit_window(r) & np.all(r.duty > 0, axis=1) for r in records]
-    vs = np.concatenate(
-        [(r.vbat[m, None] * r.duty[m] / 65535.0).ravel() for r, m in zip(records, sel, strict=True)]
+    vs = np.concatenate([p[2].ravel() for p in parts])
+    vb = np.concatenate([p[3] for p in parts])
+    fit = ThrustFit(
+        k,
+        std,
+        float(mass),
+        tuple(r.source for r in records),
+        (float(vs.min()), float(vs.max())),
+        (float(vb.min()), float(vb.max())),
     )
-    lo, hi = float(vs.min()), float(vs.max())
-    vb = np.concatenate([r.vbat[m] for r, m in zip(records, sel, strict=True)])
-    batt = (float(vb.min()), float(vb.max()))
-    fit = ThrustFit(k, std, float(mass), tuple(r.source for r in records), (lo, hi), batt)
-    res = {r.source: thrust_residuals(fit, r)["az_rmse"] for r in records}
-    return ThrustFit(k, std, float(mass), fit.flights, (lo, hi), batt, res)
+    return replace(fit, residuals={r.source: thrust_residuals(fit, r)["az_rmse"] for r in records})
 
 
 def thrust_residuals(fit: ThrustFit, rec: FlightRecord) -> dict[str, float]:

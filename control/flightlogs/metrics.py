@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 from quadlab.control.flightlogs.record import FlightRecord
 
-GRAVITY = 9.81
 SMOOTHING = (15, 3)
 """Savitzky-Golay window (samples) and order of the motion-capture accelerations."""
 EDGE = 0.5

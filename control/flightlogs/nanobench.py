@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from quadlab.control.errors import FlightLogError
 from quadlab.control.flightlogs.phases import detect_phases
-from quadlab.control.flightlogs.record import FlightRecord
-from quadlab.control.flightlogs.repair import bad_rows, plan_repairs, signal_info
+from quadlab.control.flightlogs.record import FlightRecord, SignalInfo
+from quadlab.control.flightlogs.repair import bad_rows, plan_repairs
 
 REQUIRED = (
     "t",
@@ -130,11 +130,9 @@ def read_nanobench(path: str | Path) -> FlightRecord:
         group = next((g for p, g in GROUPS if k.startswith(p)), "vicon")
         n = counts.get(group)
         if isinstance(n, int) and duration > 0:
-            from quadlab.control.flightlogs.record import SignalInfo
-
             signals[k] = SignalInfo(n / duration, n)
         else:
-            signals[k] = signal_info(t[np.isfinite(col[k])])
+            signals[k] = SignalInfo.of(t[np.isfinite(col[k])])
     controller, how = _controller(path)
     meta = {**meta, "controller_source": how}
     t, pos = t[keep], pos[keep]

@@ -48,6 +48,15 @@ class SignalInfo:
     rate_hz: float
     samples: int
 
+    @classmethod
+    def of(cls, t: np.ndarray, samples: int | None = None) -> SignalInfo:
+        """From a series' sample times t (N,) s: the rate from the median positive
+        interval, and its own sample count unless ``samples`` is given."""
+        dt = np.diff(np.asarray(t, dtype=float))
+        dt = dt[dt > 0]
+        rate = float(1.0 / np.median(dt)) if len(dt) else 0.0
+        return cls(rate, int(len(t) if samples is None else samples))
+
 
 @dataclass(frozen=True, eq=False)
 class FlightRecord:

@@ -90,13 +90,3 @@ def plan_repairs(n: int, findings: list[tuple[np.ndarray, str]]) -> tuple[np.nda
             repairs.append(Repair((a, b), "; ".join(reasons), "dropped"))
         keep &= ~rest
     return keep, repairs
-
-
-def signal_info(t: np.ndarray, samples: int | None = None):
-    """SignalInfo for a series at times t (its own samples when given)."""
-    from quadlab.control.flightlogs.record import SignalInfo
-
-    dt = np.diff(t)
-    dt = dt[dt > 0]
-    rate = float(1.0 / np.median(dt)) if len(dt) else 0.0
-    return SignalInfo(rate, int(len(t) if samples is None else samples))

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 from quadlab.control.flightlogs.phases import detect_phases
-from quadlab.control.flightlogs.record import FlightRecord
-from quadlab.control.flightlogs.repair import signal_info
+from quadlab.control.flightlogs.record import FlightRecord, SignalInfo
 from quadlab.control.simulator import FlightLog
 
 
@@ -24,7 +23,9 @@ def from_flight_log(log: FlightLog, name: str = "simulation") -> FlightRecord:
         phases = detect_phases(t, s[:, 2], name)
     except FlightLogError:
         phases = (Phase("airborne", float(t[0]), float(t[-1])),)
-    signals = {k: signal_info(t) for k in ("x", "y", "z", "vx", "vy", "vz", "qx", "qy", "qz", "qw")}
+    signals = {
+        k: SignalInfo.of(t) for k in ("x", "y", "z", "vx", "vy", "vz", "qx", "qy", "qz", "qw")
+    }
     return FlightRecord(
         source=name,
         format="quadlab-sim",

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 from quadlab.control.errors import FlightLogError
 from quadlab.control.flightlogs.phases import detect_phases
-from quadlab.control.flightlogs.record import FlightRecord, Repair
-from quadlab.control.flightlogs.repair import bad_rows, plan_repairs, signal_info
+from quadlab.control.flightlogs.record import FlightRecord, Repair, SignalInfo
+from quadlab.control.flightlogs.repair import bad_rows, plan_repairs
 
 MAGIC = 0xBC
 FIXED = "fixedFrequency"
@@ -136,7 +136,7 @@ def read_usdlog(path: str | Path) -> FlightRecord:
         for k in ev:
             if k != "timestamp":
                 label = k if name == FIXED else f"{name}.{k}"
-                signals[label] = signal_info(ev["timestamp"])
+                signals[label] = SignalInfo.of(ev["timestamp"])
     return FlightRecord(
         source=str(path),
         format=f"usdlog-v{version}",

@@ -74,7 +74,11 @@ def _certify(args: argparse.Namespace) -> int:
     if named:  # ('none' optimises uncertified and leaves the set as it is)
         spec = replace(spec, setups=named)
     cert = certify(traj, world, spec, args.margin, processes=args.jobs)
-    doc = {**cert.as_dict(), "setups": list(spec.setups), "set_from": _source(args, recorded)}
+    doc = {
+        **cert.as_dict(),
+        "setups": list(spec.setups),
+        "set_from": _source(args, recorded, bool(named)),
+    }
     if args.json:
         print(strict_json(doc))
     else:
@@ -104,13 +108,12 @@ def recorded_spec(record: dict | None, source: str):
     return ScenarioSpec.from_dict(cert["scenario_set"], f"{source}: the recorded scenario set")
 
 
-def _source(args: argparse.Namespace, recorded) -> str:
-    """Where the set came from, in words."""
+def _source(args: argparse.Namespace, recorded, named: bool) -> str:
+    """Where the set came from, in words (``named``: --trackable-by named its setups)."""
     if args.scenarios:
         where = args.scenarios
     elif recorded is not None:
         where = "the set the file records"
     else:
         where = "the default set"
-    named = args.trackable_by is not None and args.trackable_by.strip().lower() != "none"
     return where + (", setups from --trackable-by" if named else "")

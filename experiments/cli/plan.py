@@ -99,12 +99,11 @@ def add_relative_option(p: argparse.ArgumentParser) -> None:
 
 
 def read_trajectory_file(args: argparse.Namespace, world):
-    """(trajectory, record) of ``--trajectory`` (``trajectory_files.read_trajectory`` and
-    ``read_record``), moved with ``--relative`` to begin at ``--start`` or the map's start."""
-    from quadlab.trajopt.trajectory_files import read_record, read_trajectory
+    """(trajectory, record) of ``--trajectory`` (``trajectory_files.read_trajectory_and_record``),
+    moved with ``--relative`` to begin at ``--start`` or the map's start."""
+    from quadlab.trajopt.trajectory_files import read_trajectory_and_record
 
-    traj = read_trajectory(args.trajectory)
-    record = read_record(args.trajectory)
+    traj, record = read_trajectory_and_record(args.trajectory)
     if getattr(args, "relative", False):
         start = world.start if getattr(args, "start", None) is None else args.start
         if start is None:
