@@ -47,6 +47,7 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
+from quadlab.control.battery_compensation import THRUST_MAX
 from quadlab.control.errors import ControlError
 from quadlab.control.vehicle import GRAVITY, VehicleParams
 
@@ -57,7 +58,7 @@ FIRMWARE_RATE = 1000.0
 HL_COMMANDER_RATE = 100.0
 """Hz: the high-level commander's setpoint rate (RATE_HL_COMMANDER)."""
 PWM_MAX = 65535
-THRUST_MAX_PER_MOTOR = 0.12
+THRUST_MAX_PER_MOTOR = THRUST_MAX
 """N: thrust of a full (65535) power-distribution command per motor (firmware THRUST_MAX)."""
 _THRUST_PER_COUNT = THRUST_MAX_PER_MOTOR / PWM_MAX
 FIRMWARE_MAX_THRUST = 4 * THRUST_MAX_PER_MOTOR
@@ -96,9 +97,10 @@ def firmware_available() -> bool:
 
 
 def firmware_max_thrust_accel(vehicle: VehicleParams) -> float:
-    """Collective thrust per unit mass a firmware loop can command, m/s^2 (0.48 N over the
-    vehicle's mass, capped by what its rotors can give)."""
-    return min(FIRMWARE_MAX_THRUST, vehicle.max_thrust) / vehicle.mass
+    """Collective thrust per unit mass a firmware loop can command, m/s^2: what the drone
+    makes of a full command on its battery (``VehicleParams.firmware_max_thrust``; 0.48 N
+    for the default vehicle above 3.08 V) over its mass."""
+    return vehicle.firmware_max_thrust / vehicle.mass
 
 
 def motor_thrust(command: np.ndarray) -> np.ndarray:
@@ -259,6 +261,14 @@ class FirmwareController:
         m.quat = fw.modeDisable
 
     # ------------------------------------------------------------------ output
+    def idle_at(self, tick: int) -> bool:
+        """Whether the controller computes nothing at ``tick``: Mellinger, Lee and PID run
+        at 500 Hz (``RATE_DO_EXECUTE(ATTITUDE_RATE, tick)``; PID's 100 Hz position loop on
+        the same even ticks), so on odd ticks their output is the last one and a loop may
+        skip writing the state and stepping (the same motor commands, half the calls).
+        Brescianini controls body rates every tick: never idle."""
+        return tick % 2 == 1 and self.name != "brescianini"
+
     def step(self, tick: int) -> np.ndarray:
         """Run the controller at firmware tick ``tick`` and the power distribution; returns
         the (4,) motor thrusts in N in quadlab's rotor order (the last finite command when

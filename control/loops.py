@@ -264,6 +264,7 @@ def _fly_firmware(
     initial_state.check()
     true_vehicle = vehicle.with_changes(mass=vehicle.mass * (1.0 + dist.mass_error))
     p = true_vehicle.vector(np.asarray(dist.thrust_scale, dtype=float))
+    mapped = true_vehicle.maps_firmware_thrust  # a calibrated drone, or a low battery
     winds = dist.wind_series(n, dt)
     noise = dist.noise_series(n)
     meas_delay = round(dist.latency * FIRMWARE_RATE)
@@ -300,14 +301,17 @@ def _fly_firmware(
     states[0] = s
     diverged = False
     done = n
+    f = np.zeros(4)
     for k in range(n):
-        meas = K.measured(states, k, meas_delay, noise[k])
-        fc.set_state(meas)
+        idle = fc.idle_at(k)  # (on idle ticks the controller's output is its last)
+        sends = not onboard and k % send_every == 0
+        if not idle or sends:
+            meas = K.measured(states, k, meas_delay, noise[k])
         if onboard:
             if k % hl_every == 0:
                 planner.feed(fc, k * dt)
         else:
-            if k % send_every == 0:
+            if sends:
                 u1, rdes, wdes = K.se3_outer(meas, refs[k], cvec)
                 if k == 0:  # the link streamed before take-off: the first one is in place
                     fc.set_attitude(u1, rdes, wdes)
@@ -318,7 +322,11 @@ def _fly_firmware(
             while packets and packets[0][0] <= k:
                 _, u1, rdes, wdes = packets.popleft()
                 fc.set_attitude(u1, rdes, wdes)
-        f = fc.step(k)
+        if not idle:
+            fc.set_state(meas)
+            f = fc.step(k)
+            if mapped:
+                f = true_vehicle.firmware_thrust(f)
         thrusts[k] = f
         if plant is None:
             s, code = K.plant_step(s, f, p, winds[k], dt, 1, RUNAWAY_SPEED)

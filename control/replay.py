@@ -67,6 +67,43 @@ def _hold(t_log: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
     return values[k]
 
 
+def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
+    """Run ``fc`` over the log's take-off phase at 1 kHz on the *logged* states (the
+    on-board estimate the real controller saw where the log has it, else motion capture)
+    and setpoints, driving no plant:
+    the controller's integrators and filters then hold at the replay's start what the real
+    controller's held when the drone got airborne (the PID's height integral carries most
+    of the hover thrust: started empty, a replay sags for seconds). Returns the ticks run
+    (the replay goes on counting from there, so the controllers' rate phases carry on)."""
+    take = rec.phase("takeoff")
+    air = rec.phase("airborne")
+    if take is None or air is None or rec.setpoint_position is None:
+        return 0
+    t = np.arange(take.start, air.start, 1.0 / FIRMWARE_RATE)
+    if len(t) == 0:
+        return 0
+    pos, vel = rec.estimate_position, rec.estimate_velocity
+    cols = [
+        _hold(rec.t, rec.position if pos is None else pos, t),
+        _hold(rec.t, rec.velocity if vel is None else vel, t),
+        _hold(rec.t, rec.quaternion, t),
+    ]
+    w = rec.angular_velocity
+    cols.append(_hold(rec.t, w, t) if w is not None else np.zeros((len(t), 3)))
+    x = np.nan_to_num(np.column_stack(cols))
+    sp = _hold(rec.t, rec.setpoint_position, t)
+    last = None
+    for k in range(len(t)):
+        if last is None or not np.array_equal(sp[k], last):
+            fc.set_position(sp[k], yaw)
+            last = sp[k]
+        if not fc.idle_at(k):
+            q = x[k, 6:10]
+            fc.set_state(np.concatenate([x[k, :6], q / max(np.linalg.norm(q), 1e-9), x[k, 10:]]))
+            fc.step(k)
+    return len(t)
+
+
 def replay(
     rec: FlightRecord,
     controller: str | None = None,
@@ -74,6 +111,7 @@ def replay(
     *,
     estimate_error: bool = False,
     plant: VehicleParams = CRAZYFLIE,
+    warm_up: bool = True,
 ) -> ReplayResult:
     """Replay ``rec`` (see the module's docstring).
 
@@ -84,6 +122,8 @@ def replay(
             quadlab's default vehicle and motor model.
         estimate_error: let the controller see the logged estimate's error.
         plant: the rigid body's other parameters (inertia, arm, drag, motor lag).
+        warm_up: first run the controller over the logged take-off (``_warm_up``), so its
+            integrators start the window as the real one's did.
 
     Raises:
         FlightLogError: the log lacks what a replay needs (named), or names no controller.
@@ -123,6 +163,7 @@ def replay(
         err[:, 0:3] = _hold(rec.t, rec.estimate_position - rec.position, t)
         if rec.estimate_velocity is not None:
             err[:, 3:6] = _hold(rec.t, rec.estimate_velocity - rec.velocity, t)
+    k_warm = _warm_up(fc, rec, yaw) if warm_up else 0
     states = np.empty((len(t), 17))
     thrusts = np.zeros((len(t), 4))
     states[0] = s
@@ -130,13 +171,16 @@ def replay(
     done = len(t)
     diverged = False
     last_sp = None
+    f = np.zeros(4)
     for k in range(len(t) - 1):
-        fc.set_state(K.measured(states, k, 0, err[k]))
         if last_sp is None or not np.array_equal(sp[k], last_sp):
             fc.set_position(sp[k], yaw)
             last_sp = sp[k]
-        cmd = fc.step(k)
-        f = cmd if vehicle is None else vehicle.rotor_thrust(cmd, float(vb[k]))
+        tick = k_warm + k
+        if k == 0 or not fc.idle_at(tick):  # (idle: the controller's output is its last)
+            fc.set_state(K.measured(states, k, 0, err[k]))
+            cmd = fc.step(tick)
+            f = cmd if vehicle is None else vehicle.rotor_thrust(cmd, float(vb[k]))
         thrusts[k] = f
         s, code = K.plant_step(s, f, p, wind, dt, 1, RUNAWAY_SPEED)
         states[k + 1] = s

@@ -349,7 +349,12 @@ class Certificate:
             "scenario_set": None if self.spec is None else self.spec.as_dict(),
             "scenarios": len(self.results),
             "margin": self.margin,
-            "vehicle": {"name": vehicle.name, "mass": vehicle.mass},
+            "vehicle": {
+                "name": vehicle.name,
+                "mass": vehicle.mass,
+                "battery": vehicle.battery,
+                "motor_cubic": None if vehicle.motor_cubic is None else list(vehicle.motor_cubic),
+            },
             "map": None if self.world is None else self.world.name,
             "worst": {
                 "scenario": w.scenario.label,

@@ -15,10 +15,19 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
+from quadlab.control.battery_compensation import (
+    NOMINAL_BATTERY,
+    THRUST_MAX,
+    V_AT_THRUST_MAX,
+    compensated_ceiling,
+    compensated_thrust,
+)
 from quadlab.control.errors import ControlError
 
 GRAVITY = 9.81
 """m/s^2, as RotorPy and the course simulator use."""
+MIN_BATTERY = 2.0
+"""V: below this the firmware's compensation stops the motors (a damaged battery)."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +48,14 @@ class VehicleParams:
         rotor_drag: (k_d, k_d, k_z) rotor drag / induced inflow, kg/rad
             (10.2506e-7, 10.2506e-7, 7.553e-7).
         body_drag: parasitic drag (c_Dx, c_Dy, c_Dz), N/(m/s)^2 (0 for the Crazyflie).
+        motor_cubic: the drone's steady thrust per motor, c0..c3 in N per motor volt
+            (v = vbat x duty / 65535), as ``quadlab calibrate`` fits it; None (default): the
+            drone is the one the firmware believes, so a firmware loop's thrust command
+            (``control.firmware``) is its thrust, up to the battery's ceiling.
+        battery: V of the battery the firmware loops fly on (3.7, NOMINAL_BATTERY): through
+            the firmware's battery compensation (``control.battery_compensation``) it caps
+            their thrust below 3.08 V, and with ``motor_cubic`` it sets the full-duty rotor
+            thrust of the direct loop too.
     """
 
     mass: float = 0.030
@@ -53,6 +70,8 @@ class VehicleParams:
     drag: bool = True
     rotor_drag: tuple[float, float, float] = (10.2506e-7, 10.2506e-7, 7.553e-7)
     body_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    motor_cubic: tuple[float, float, float, float] | None = None
+    battery: float = NOMINAL_BATTERY
     name: str = field(default="crazyflie2", compare=False)
 
     def __post_init__(self) -> None:
@@ -72,6 +91,44 @@ class VehicleParams:
                 raise ControlError(f"vehicle {self.name}: {f} must be 3 numbers >= 0, got {v!r}")
         if len(self.rotor_directions) != 4 or any(d not in (1, -1) for d in self.rotor_directions):
             raise ControlError(f"vehicle {self.name}: rotor_directions must be four of +1/-1")
+        if not (isinstance(self.battery, (int, float)) and MIN_BATTERY < self.battery <= 4.4):
+            raise ControlError(
+                f"vehicle {self.name}: battery must be a voltage in ({MIN_BATTERY:g}, 4.4] V, "
+                f"got {self.battery!r}"
+            )
+        if self.motor_cubic is not None:
+            c = self.motor_cubic
+            if len(c) != 4 or not all(isinstance(x, (int, float)) and np.isfinite(x) for x in c):
+                raise ControlError(
+                    f"vehicle {self.name}: motor_cubic must be 4 finite numbers, got {c!r}"
+                )
+            if self.firmware_max_thrust <= 0:
+                raise ControlError(
+                    f"vehicle {self.name}: motor_cubic gives no thrust at full command on "
+                    f"{self.battery:g} V"
+                )
+
+    def firmware_thrust(self, command: np.ndarray) -> np.ndarray:
+        """N per motor this drone makes of a firmware loop's thrust commands ``command`` (N
+        per motor, the power distribution's output, any shape) on its battery: through the
+        firmware's battery compensation and ``motor_cubic``; without a cubic the command
+        itself, capped at what the battery allows the firmware's curve."""
+        if self.motor_cubic is None:
+            return np.minimum(np.asarray(command, dtype=float), compensated_ceiling(self.battery))
+        return compensated_thrust(command, self.battery, self.motor_cubic)
+
+    @property
+    def maps_firmware_thrust(self) -> bool:
+        """Whether ``firmware_thrust`` differs from the command (a calibrated curve, or a
+        battery below the compensation's 3.08 V)."""
+        return self.motor_cubic is not None or self.battery < V_AT_THRUST_MAX
+
+    @property
+    def firmware_max_thrust(self) -> float:
+        """N: the collective thrust of a full firmware command (0.48 N for the Crazyflie on
+        a battery above 3.08 V), at most what the rotor model gives."""
+        full = 4.0 * float(self.firmware_thrust(np.array(THRUST_MAX)))
+        return min(full, self.max_thrust)
 
     @property
     def rotor_positions(self) -> np.ndarray:
@@ -140,8 +197,8 @@ def load_vehicle(path: str | Path) -> VehicleParams:
         raise ControlError(
             f"{p}: unknown vehicle fields {sorted(unknown)} (known: {sorted(known)})"
         )
-    for k in ("inertia", "rotor_directions", "rotor_drag", "body_drag"):
-        if k in doc:
+    for k in ("inertia", "rotor_directions", "rotor_drag", "body_drag", "motor_cubic"):
+        if isinstance(doc.get(k), list):
             doc[k] = tuple(doc[k])
     try:
         return VehicleParams(**{"name": p.stem, **doc})

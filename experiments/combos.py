@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from quadlab.control import simulate
+from quadlab.control import CRAZYFLIE, GRAVITY, VehicleParams, simulate
 from quadlab.experiments.pipeline import AGGRESSIVE_LIMITS, flight_problem, make_trajectory
 from quadlab.maps import load_world
 from quadlab.maps.errors import QuadlabError
@@ -65,7 +65,9 @@ ROW_KEYS = (
 
 @dataclass(frozen=True)
 class Combination:
-    """What to run: a map (bundled name or path), planner, trajectory kind and settings."""
+    """What to run: a map (bundled name or path), planner, trajectory kind and settings
+    (``vehicle``: the drone flown and planned for, default the Crazyflie; ``spreads``: the
+    scenario set's ranges its calibration measured, as (field, value) pairs)."""
 
     map: str
     planner: str
@@ -75,6 +77,8 @@ class Combination:
     seed: int = 0
     time_limit: float = 1.0
     topp: bool = True
+    vehicle: VehicleParams | None = None
+    spreads: tuple[tuple[str, float], ...] = ()
 
     @property
     def key(self) -> tuple[str, str, str]:
@@ -110,11 +114,17 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             margin=c.margin,
             optimize_time=optimized,
             trackable_by=FLIGHT_READY_SETUPS if c.trajectory == "min-snap-flight-ready" else (),
+            vehicle=c.vehicle,
+            spreads=dict(c.spreads) or None,
             seed=c.seed,
             time_limit=c.time_limit,
         )
+        vehicle = c.vehicle or CRAZYFLIE
+        # thrust against the flown drone's rotors (the direct loop compare flies)
+        ceiling = vehicle.max_acceleration / AGGRESSIVE_LIMITS.max_thrust_accel
+        thrust_accel = AGGRESSIVE_LIMITS.thrust_fraction * vehicle.max_acceleration
         # contact at the combination's own margin: a row's verdict follows its margin
-        log = simulate(res.trajectory, world, robot_radius=c.margin)
+        log = simulate(res.trajectory, world, robot_radius=c.margin, vehicle=vehicle)
         s = log.summary()
         problem = flight_problem(s, c.margin)
         row.update(
@@ -128,7 +138,8 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             max_tracking_error=s["max_tracking_error"],
             rms_tracking_error=s["rms_tracking_error"],
             sim_wall_time=s["sim_wall_time"],
-            peak_thrust_ratio=check_limits(res.trajectory, AGGRESSIVE_LIMITS).peak_thrust_ratio,
+            peak_thrust_ratio=check_limits(res.trajectory, AGGRESSIVE_LIMITS).peak_thrust_ratio
+            / ceiling,
             duration=res.trajectory.duration,
             path_length=res.plan.length,
         )
@@ -138,10 +149,9 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             )
         else:
             row["reason"] = problem
-        if c.topp and c.trajectory.startswith("min-snap") and np.isfinite(s["flight_time"]):
-            row["topp_ratio"] = s["flight_time"] / phase_plane_bound(
-                res.trajectory, AGGRESSIVE_LIMITS.thrust_accel
-            )
+        topp = c.topp and thrust_accel > GRAVITY and c.trajectory.startswith("min-snap")
+        if topp and np.isfinite(s["flight_time"]):
+            row["topp_ratio"] = s["flight_time"] / phase_plane_bound(res.trajectory, thrust_accel)
         if keep is not None:
             keep.update(world=world, result=res, log=log)
     except QuadlabError as exc:

@@ -46,7 +46,7 @@ from quadlab.control.budgets import budget_for
 from quadlab.control.hover import hover_range
 from quadlab.control.scenarios import Certificate, ScenarioResult, ScenarioSpec, certify
 from quadlab.control.simulator import GOAL_TOLERANCE, FlightLog
-from quadlab.control.vehicle import CRAZYFLIE
+from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 from quadlab.maps import NoSolutionError, World
 from quadlab.planners import NoPathError, PlanningError, PlanResult, plan
 from quadlab.planners.endpoints import hover_clearance, hover_point
@@ -190,6 +190,7 @@ def flight_ready_trajectory(
     rounds: int = 6,
     refinements: int = 2,
     processes: int = 2,
+    vehicle: VehicleParams | None = None,
     **plan_options: object,
 ) -> FlightReady:
     """Optimise, certify and tighten until flight-ready (see the module's docstring).
@@ -208,6 +209,9 @@ def flight_ready_trajectory(
         refinements: most rounds spent loosening a tightened budget that keeps more than
             REFINE_SLACK to spare (``_refined``), after the rounds.
         processes: certification worker processes.
+        vehicle: the drone the scenarios fly and the limits' ceiling is taken of (default
+            the Crazyflie, ``CRAZYFLIE``; a calibrated one from
+            ``control.calibration.vehicle_params``).
 
     Raises:
         NotFlightReadyError: still failing after ``rounds`` (the worst scenario named), or
@@ -217,7 +221,8 @@ def flight_ready_trajectory(
     from quadlab.experiments.pipeline import loop_limits
 
     spec = spec or ScenarioSpec()
-    lim = limits or loop_limits(spec.setups)
+    veh = vehicle or CRAZYFLIE
+    lim = limits or loop_limits(spec.setups, vehicle=vehicle)
     t0 = time.perf_counter()
     asked = plan_options.get("goal", world.goal)  # every flight must end by it
     if asked is not None:
@@ -241,7 +246,7 @@ def flight_ready_trajectory(
         )
         # the arrival rule, on the nominal flight alone before the set certifies the result
         while slowed < ARRIVAL_ROUNDS:
-            flight = simulate_batch([nominal.job(sol.trajectory, world, CRAZYFLIE)])[0]
+            flight = simulate_batch([nominal.job(sol.trajectory, world, veh)])[0]
             more = arrival_floor(sol, arrival_drift(flight, sol.trajectory))
             if more is None:
                 break
@@ -257,7 +262,9 @@ def flight_ready_trajectory(
                 break  # (the arrival as it was: the set certifies that)
             floors = slower
         t2 = time.perf_counter()
-        cert = certify(sol.trajectory, world, spec, margin, processes=processes, goal=asked)
+        cert = certify(
+            sol.trajectory, world, spec, margin, model=veh, processes=processes, goal=asked
+        )
         t3 = time.perf_counter()
         measured = _round_shortfall(world, cert, sol.trajectory, margin)
         history.append(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
@@ -14,10 +15,13 @@ from quadlab.trajopt import (
     constant_velocity,
     min_snap,
 )
-from quadlab.trajopt.limits import DynamicLimits, check_limits
+from quadlab.trajopt.limits import GRAVITY, DynamicLimits, check_limits
 from quadlab.trajopt.phase_plane import phase_plane_bound
 from quadlab.trajopt.safe import SafeTrajectory, safe_min_snap
 from quadlab.trajopt.verify import verify_trajectory
+
+if TYPE_CHECKING:
+    from quadlab.control.vehicle import VehicleParams
 
 KINDS = ("constant-velocity", "min-snap")
 """Trajectory kinds: the report's constant velocity on the dense path; minimum snap on the
@@ -35,20 +39,44 @@ AGGRESSIVE_LIMITS = DynamicLimits(
 
 
 def loop_limits(
-    trackable_by: tuple[str, ...], limits: DynamicLimits = AGGRESSIVE_LIMITS
+    trackable_by: tuple[str, ...],
+    limits: DynamicLimits = AGGRESSIVE_LIMITS,
+    vehicle: VehicleParams | None = None,
 ) -> DynamicLimits:
-    """``limits`` against the thrust of the loops that will fly: a firmware loop
-    (``onboard:...``, ``offboard:...``) commands at most 0.48 N (its power distribution's
-    ceiling, 16.0 m/s^2 for the 30 g Crazyflie; ``control.firmware``) rather than the rotor
-    model's 19.17 m/s^2, so the same thrust fraction is taken of that."""
+    """``limits`` against the thrust ``vehicle`` (default the Crazyflie, ``CRAZYFLIE``) has
+    in the loops that will fly: its rotors' full thrust (19.17 m/s^2 for the Crazyflie) in
+    the direct loop, and in a firmware loop (``onboard:...``, ``offboard:...``) at most what
+    it makes of the firmware's full command on its battery (0.48 N, 16.0 m/s^2, for the
+    30 g Crazyflie; a calibrated drone's through its own curve:
+    ``VehicleParams.firmware_max_thrust``); the same thrust fraction is taken of that.
+
+    Raises:
+        NotFlightReadyError: that fraction of the ceiling cannot hold the vehicle's weight
+            (the drone is too weak, or its battery too low, for these limits).
+    """
     from quadlab.control.firmware import firmware_max_thrust_accel
     from quadlab.control.loops import FlightSetup
     from quadlab.control.vehicle import CRAZYFLIE
+    from quadlab.experiments.flight_ready import NotFlightReadyError
 
-    if not any(FlightSetup.parse(n).uses_firmware for n in trackable_by):
-        return limits
-    ceiling = firmware_max_thrust_accel(CRAZYFLIE)
-    return replace(limits, max_thrust_accel=min(limits.max_thrust_accel, ceiling))
+    veh = vehicle or CRAZYFLIE
+    ceiling = limits.max_thrust_accel if vehicle is None else veh.max_acceleration
+    where, cure = "its rotors' full thrust", "a lighter drone, stronger motors or a fuller battery"
+    if any(FlightSetup.parse(n).uses_firmware for n in trackable_by):
+        fw = firmware_max_thrust_accel(veh)
+        if fw < ceiling:
+            ceiling, where = fw, f"a full firmware command on {veh.battery:.2f} V"
+            cure = (
+                "the firmware's battery compensation caps its command at what its own curve "
+                "gives at 3.08 V, whatever the battery: a lighter drone or stronger motors"
+            )
+    if limits.thrust_fraction * ceiling <= GRAVITY:
+        raise NotFlightReadyError(
+            f"vehicle {veh.name} makes {ceiling:.2f} m/s^2 ({ceiling / GRAVITY:.2f} g) at "
+            f"{where}: {limits.thrust_fraction:.0%} of it cannot hold its weight, so no "
+            f"trajectory keeps the thrust limit ({cure} would)"
+        )
+    return replace(limits, max_thrust_accel=ceiling)
 
 
 @dataclass(frozen=True)
@@ -113,6 +141,8 @@ def make_trajectory(
     optimize_time: bool = False,
     limits: DynamicLimits | None = None,
     trackable_by: tuple[str, ...] = (),
+    vehicle: VehicleParams | None = None,
+    spreads: dict | None = None,
     **plan_options: object,
 ) -> TrajectoryResult:
     """Plan with ``method`` and build a trajectory of ``kind``.
@@ -134,6 +164,11 @@ def make_trajectory(
             "min-snap-flight-ready"; its summary gives the certificate's worst scenario,
             the rounds, and the point-mass limit through the same corridor), or
             NotFlightReadyError.
+        vehicle: ``optimize_time`` only: the drone the limits' thrust ceiling is taken of
+            and the scenarios fly (``control.vehicle.VehicleParams``, e.g. a calibrated
+            one: ``control.calibration.vehicle_params``; default the Crazyflie).
+        spreads: ``trackable_by`` only: ScenarioSpec fields other than the setups (e.g. a
+            calibration's thrust spread, ``VehicleFile.scenario_spreads``).
         plan_options: passed to ``planners.plan`` (resolution, start, goal, ...).
     """
     if kind not in KINDS:
@@ -143,7 +178,7 @@ def make_trajectory(
     if trackable_by and not optimize_time:
         raise TrajoptError("trackable_by applies with optimize_time only")
     if optimize_time:
-        lim = limits or loop_limits(tuple(trackable_by))
+        lim = limits or loop_limits(tuple(trackable_by), vehicle=vehicle)
         if not trackable_by:
             p, safe = optimized_trajectory(world, method, margin, lim, plan_options)
             return TrajectoryResult(
@@ -154,7 +189,9 @@ def make_trajectory(
                 safe.margin_check,
                 limits=lim,
             )
-        return flight_ready_result(world, method, margin, lim, tuple(trackable_by), plan_options)
+        return flight_ready_result(
+            world, method, margin, lim, tuple(trackable_by), plan_options, vehicle, spreads
+        )
     p = plan(
         world, method=method, margin=margin, shortcut=kind != "constant-velocity", **plan_options
     )
@@ -232,10 +269,12 @@ def flight_ready_result(
     limits: DynamicLimits,
     setups: tuple[str, ...],
     plan_options: dict,
+    vehicle: VehicleParams | None = None,
+    spreads: dict | None = None,
 ) -> TrajectoryResult:
-    """The flight-ready trajectory across ``setups``' scenario set
-    (``experiments.flight_ready``) as a TrajectoryResult; its summary adds the certificate,
-    the rounds and the point-mass limit through the same corridor
+    """The flight-ready trajectory across ``setups``' scenario set (with ``spreads``, flown
+    by ``vehicle``: ``experiments.flight_ready``) as a TrajectoryResult; its summary adds the
+    certificate, the rounds and the point-mass limit through the same corridor
     (``trajopt.spatiotemporal.point_mass``) with the duration over it."""
     from quadlab.control.scenarios import ScenarioSpec
     from quadlab.experiments.flight_ready import flight_ready_trajectory
@@ -243,8 +282,9 @@ def flight_ready_result(
     from quadlab.trajopt.spatiotemporal.point_mass import PointMassProblem
 
     opts = {k: v for k, v in plan_options.items() if v is not None}
+    spec = ScenarioSpec(setups=setups, **(spreads or {}))
     fr = flight_ready_trajectory(
-        world, margin, limits, ScenarioSpec(setups=setups), method=method, **opts
+        world, margin, limits, spec, method=method, vehicle=vehicle, **opts
     )
     traj = fr.solution.trajectory
     t0 = time.perf_counter()

@@ -7,7 +7,12 @@ from quadlab.control.calibration.thrust import (
     thrust_residuals,
     to_vehicle_file,
 )
-from quadlab.control.calibration.vehicle_file import VehicleFile, read_vehicle, vehicle_from_dict
+from quadlab.control.calibration.vehicle_file import (
+    VehicleFile,
+    read_vehicle,
+    vehicle_from_dict,
+    vehicle_params,
+)
 
 __all__ = [
     "ThrustFit",
@@ -17,4 +22,5 @@ __all__ = [
     "thrust_residuals",
     "to_vehicle_file",
     "vehicle_from_dict",
+    "vehicle_params",
 ]

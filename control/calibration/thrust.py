@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from quadlab.control.calibration.vehicle_file import FIRMWARE_CUBIC as _CUBIC
+from quadlab.control.battery_compensation import FIRMWARE_CUBIC as _CUBIC
 from quadlab.control.errors import FlightLogError
 from quadlab.control.flightlogs.metrics import (
     fit_window,
@@ -41,7 +41,7 @@ from quadlab.control.vehicle import GRAVITY
 
 FIRMWARE_CUBIC = np.asarray(_CUBIC)
 """N per motor: c0..c3 of the firmware's thrust model for the 2.1+ propellers
-(``vehicle_file.FIRMWARE_CUBIC``, in v = vbat x duty / 65535 V)."""
+(``battery_compensation.FIRMWARE_CUBIC``, in v = vbat x duty / 65535 V)."""
 NANOBENCH_MASS = 0.027
 """kg: the take-off weight the NanoBench paper states for its Crazyflie 2.1."""
 BOOTSTRAP = 200
@@ -80,7 +80,17 @@ class ThrustFit:
         flights: the training flights. v_range: (low, high) V of v seen in them.
         battery_range: (low, high) V of the battery in them.
         residuals: training flight -> its vertical-acceleration RMSE, m/s^2.
+        flight_ratios: each training flight's thrust over the fit's (the least-squares
+            factor on the fitted thrust that best explains that flight alone): how much one
+            flight's drone differs from the fleet's curve.
     """
+
+    @property
+    def thrust_spread(self) -> float:
+        """The flights' thrust spread: the standard deviation of ``flight_ratios`` (a
+        fraction; nan with fewer than two flights)."""
+        r = np.asarray(self.flight_ratios)
+        return float(np.std(r, ddof=1)) if len(r) > 1 else float("nan")
 
     scale: np.ndarray
     scale_std: np.ndarray
@@ -89,6 +99,7 @@ class ThrustFit:
     v_range: tuple[float, float]
     battery_range: tuple[float, float] = (0.0, 0.0)
     residuals: dict[str, float] = field(default_factory=dict)
+    flight_ratios: tuple[float, ...] = ()
 
     @property
     def per_mass(self) -> np.ndarray:
@@ -149,7 +160,15 @@ def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> Thr
         (float(vs.min()), float(vs.max())),
         (float(vb.min()), float(vb.max())),
     )
-    return replace(fit, residuals={r.source: thrust_residuals(fit, r)["az_rmse"] for r in records})
+    ratios = []
+    for A_f, b_f, _, _ in parts:
+        pred = A_f @ k
+        ratios.append(float(pred @ b_f / (pred @ pred)))
+    return replace(
+        fit,
+        residuals={r.source: thrust_residuals(fit, r)["az_rmse"] for r in records},
+        flight_ratios=tuple(ratios),
+    )
 
 
 def thrust_residuals(fit: ThrustFit, rec: FlightRecord) -> dict[str, float]:
@@ -192,6 +211,7 @@ def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
         thrust_cubic_std=tuple(float(s) for s in std),
         battery_range=fit.battery_range,
         thrust_ratio=fit.thrust_ratio,
+        thrust_spread=None if np.isnan(fit.thrust_spread) else fit.thrust_spread,
         identifiable=(
             "thrust_cubic / mass only: mass is the stated take-off weight, not fitted (a "
             "heavier drone with proportionally stronger motors flies the same); the cubic is "

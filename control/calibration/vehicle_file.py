@@ -4,7 +4,7 @@ back with every key checked.
 Keys: ``mass`` (kg, > 0) and ``thrust_cubic`` (c0..c3, N per motor in v = vbat x duty /
 65535 V, rising with duty over [0, 4.2] V) are required; ``thrust_cubic_std`` (its
 spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_ratio``,
-``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports.
+``thrust_spread`` (one flight's thrust against the curve, a standard deviation), ``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports.
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -16,18 +16,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from quadlab.control.battery_compensation import (
+    FULL_BATTERY,
+    NOMINAL_BATTERY,
+    compensated_thrust,
+)
 from quadlab.control.errors import ControlError
+from quadlab.control.vehicle import CRAZYFLIE, VehicleParams, load_vehicle
 
 FORMAT = "quadlab-vehicle-1"
-FIRMWARE_CUBIC = (-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930)
-"""N per motor in v (V): the firmware's own thrust model for the 2.1+ propellers
-(``platform_defaults_cf2.h``, VMOTOR2THRUST0..3), which its battery compensation inverts."""
-FIRMWARE_THRUST_MIN = 0.012817578393224994
-"""N per motor: below this the firmware's compensation gives zero duty (THRUST_MIN)."""
-_V = np.linspace(0.0, 5.0, 5001)
-_F = np.polynomial.polynomial.polyval(_V, FIRMWARE_CUBIC)
-FULL_BATTERY = 4.2
-"""V: a charged LiPo cell, the top of the range the thrust curve must rise over."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +36,7 @@ class VehicleFile:
     thrust_cubic_std: tuple[float, ...] | None = None
     battery_range: tuple[float, float] | None = None
     thrust_ratio: float | None = None
+    thrust_spread: float | None = None
     identifiable: str = ""
     fitted_on: tuple[str, ...] = ()
     held_out: tuple[str, ...] = ()
@@ -55,13 +53,47 @@ class VehicleFile:
         firmware's battery compensation (``motors.c``) turns a command into the motor
         voltage its own cubic says gives that thrust (none below THRUST_MIN; at most the
         battery's, full duty), and this drone's cubic turns that voltage into thrust."""
-        c = np.asarray(command, dtype=float)
-        v = np.minimum(np.interp(c, _F, _V), vbat)
-        return np.where(c < FIRMWARE_THRUST_MIN, 0.0, np.maximum(self.thrust(v), 0.0))
+        return compensated_thrust(command, vbat, self.thrust_cubic)
 
     def max_thrust(self, vbat: float) -> float:
         """N: the four motors at full duty on a battery at ``vbat`` V."""
         return float(4.0 * self.thrust(vbat))
+
+    @property
+    def default_battery(self) -> float:
+        """V a planning run assumes unless told: the least the calibration's flights flew
+        at (``battery_range``' low end), else NOMINAL_BATTERY."""
+        return self.battery_range[0] if self.battery_range else NOMINAL_BATTERY
+
+    def params(
+        self, battery: float | None = None, body: VehicleParams = CRAZYFLIE, name: str = ""
+    ) -> VehicleParams:
+        """The VehicleParams of this drone on a battery at ``battery`` V (default
+        ``default_battery``): ``body``'s rigid body (inertia, arm, drag, motor lag: not
+        fitted) with this mass, ``motor_cubic`` this thrust curve, and the full-duty rotor
+        speed that gives the curve's thrust at the battery's voltage."""
+        vb = self.default_battery if battery is None else float(battery)
+        full = float(self.thrust(vb))
+        if not full > 0:
+            raise ControlError(f"vehicle: the thrust curve gives no thrust at {vb:g} V")
+        return body.with_changes(
+            mass=self.mass,
+            motor_cubic=tuple(self.thrust_cubic),
+            battery=vb,
+            rotor_speed_max=float(np.sqrt(full / body.k_thrust)),
+            name=name or "calibrated",
+        )
+
+    def scenario_spreads(self) -> dict[str, float]:
+        """The scenario set's ranges this calibration measured (``control.scenarios.
+        ScenarioSpec`` fields): ``thrust_error``, twice the flights' thrust spread
+        (``thrust_spread``: one flight's drone against the fitted curve, a standard
+        deviation). Mass is not identifiable apart from thrust, so the thrust spread covers
+        their ratio; the motor lag, delay and noise are not fitted and keep the set's
+        defaults. Empty without a spread."""
+        if self.thrust_spread is None:
+            return {}
+        return {"thrust_error": 2.0 * self.thrust_spread}
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -121,9 +153,13 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
                 f"{source}: battery_range: expected 0 < low <= high <= 5 V, got {[lo, hi]}"
             )
         kw["battery_range"] = (lo, hi)
-    for key in ("thrust_ratio",):
+    for key in ("thrust_ratio", "thrust_spread"):
         if doc.get(key) is not None:
             kw[key] = _numbers([doc[key]], 1, f"{source}: {key}")[0]
+    if kw.get("thrust_spread", 0.0) < 0 or kw.get("thrust_spread", 0.0) >= 0.5:
+        raise ControlError(
+            f"{source}: thrust_spread: expected a fraction in [0, 0.5), got {kw['thrust_spread']!r}"
+        )
     for key in ("identifiable", "format"):
         if key in doc:
             if not isinstance(doc[key], str):
@@ -139,6 +175,34 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
             raise ControlError(f"{source}: residuals: expected a JSON object")
         kw["residuals"] = doc["residuals"]
     return VehicleFile(**kw)
+
+
+def vehicle_params(
+    path: str | Path, battery: float | None = None
+) -> tuple[VehicleParams, dict[str, float]]:
+    """(VehicleParams, scenario spreads) of a vehicle file (``--vehicle``): a calibrated one
+    (it has ``thrust_cubic``: ``VehicleFile.params`` at ``battery``, default its flights'
+    least, and ``VehicleFile.scenario_spreads``) or a file of VehicleParams fields
+    (``control.vehicle.load_vehicle``, ``battery`` replacing its own; no spreads). Every
+    error names the file and the key."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ControlError(f"{p}: cannot read the vehicle file ({exc})") from None
+    if isinstance(doc, dict) and ("thrust_cubic" in doc or doc.get("format") == FORMAT):
+        veh = vehicle_from_dict(doc, str(p))
+        try:
+            return veh.params(battery, name=p.stem), veh.scenario_spreads()
+        except ControlError as exc:
+            raise ControlError(f"{p}: {exc}") from None
+    body = load_vehicle(p)
+    if battery is None:
+        return body, {}
+    try:
+        return body.with_changes(battery=float(battery)), {}
+    except ControlError as exc:
+        raise ControlError(f"{p}: {exc}") from None
 
 
 def read_vehicle(path: str | Path) -> VehicleFile:

@@ -4,9 +4,12 @@ gzip, 100 Hz on the Vicon clock, with its ``_metadata.yaml`` beside it when pres
 Columns (``../shared/flight-logs/README.md``): ``t`` Unix s; ``px py pz``, ``qx qy qz qw``,
 ``vx vy vz`` (Vicon); ``motor_motor_m1..m4`` duty; ``sp_ctrltarget_x/y/z`` position
 setpoint; ``est_stateEstimate_*`` the on-board EKF; ``pwr_pm_vbat`` V (10 Hz, filled
-forward). The controller is the file name's ``mellinger_`` or ``pid_`` prefix; files without
-one flew the firmware's default PID (the dataset does not say per file: recorded as
-inferred in the metadata).
+forward). The controller is the file name's ``mellinger_`` or ``pid_`` prefix. Six files
+without one are the same recordings as prefixed files (TWINS: the same Vicon clock and the
+same samples over their common time, checked in tests/control/test_flightlogs.py), five of
+them Mellinger flights: those take their twin's controller. The other files without a prefix
+flew the firmware's default PID (the dataset does not say per file: recorded as inferred in
+the metadata).
 """
 
 from __future__ import annotations
@@ -82,10 +85,33 @@ def _metadata(path: Path) -> dict:
     return doc if isinstance(doc, dict) else {}
 
 
+TWINS = {
+    "B9_trefoil_fast_rep2": "mellinger_B9_trefoil_fast_rep1",
+    "B9_trefoil_medium_rep1": "mellinger_B9_trefoil_medium_rep3",
+    "B9_trefoil_medium_rep2": "mellinger_B9_trefoil_medium_rep2",
+    "B9_trefoil_medium_rep3": "mellinger_B9_trefoil_medium_rep1",
+    "B9_trefoil_slow_rep2": "mellinger_B9_trefoil_slow_rep1",
+    "B9_trefoil_fast_rep3": "pid_B9_trefoil_fast_rep2",
+}
+"""Shared NanoBench files without a controller prefix that hold the same flight as a
+prefixed file (its stem): they overlap it on the Vicon clock with identical positions and
+setpoints. The flight-logs README infers PID for every unprefixed file; for these the
+twin's prefix says otherwise (five are Mellinger flights)."""
+
+
+def stem(path: str | Path) -> str:
+    """A NanoBench file's name without ``.csv`` / ``.csv.gz``."""
+    return Path(path).name.split(".csv")[0]
+
+
 def _controller(path: Path) -> tuple[str, str]:
-    for name in ("mellinger", "pid", "lee", "brescianini"):
-        if path.name.startswith(name + "_"):
-            return name, "the file name's prefix"
+    name = stem(path)
+    twin = TWINS.get(name)
+    if twin is not None:
+        return twin.split("_", 1)[0], f"the same recording as {twin} (its prefix)"
+    for ctl in ("mellinger", "pid", "lee", "brescianini"):
+        if name.startswith(ctl + "_"):
+            return ctl, "the file name's prefix"
     return "pid", "inferred: no prefix, the firmware's default (flight-logs README)"
 
 

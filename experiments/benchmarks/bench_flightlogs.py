@@ -7,6 +7,10 @@ in ../shared in the same run.
 - The Crazyflie's micro-SD log: ``read_log`` against the firmware's own decoder
   (``tools/usdlog/cfusdlog.py``, read from the firmware source tarball in
   ../shared/crazyflie-firmware at run time; GPL-3.0, never copied).
+- The replay of that NanoBench flight (``control.replay``, the calibrated vehicle, the
+  controller warmed up on the take-off) against the firmware's controller alone ticked as
+  often over the same window on a fixed state (the floor any replay through the firmware's
+  own code pays).
 - The thrust calibration on the official split's training flights (reading included).
 
 Medians of --repeats; the machines are shared and noisy, so the ratios are what to read.
@@ -45,10 +49,27 @@ def _firmware_decoder(tmp: Path):
         return _load(tmp / member.name, "cfusdlog")
 
 
+def _controller_alone(name: str, ticks: int) -> None:
+    """The firmware's controller stepped ``ticks`` times at its own rate on a hover state."""
+    import numpy as np
+    from quadlab.control import CRAZYFLIE, State
+    from quadlab.control.firmware import FirmwareController
+
+    fc = FirmwareController(name, CRAZYFLIE)
+    s = State.hover(np.array([0.0, 0.0, 1.0]), CRAZYFLIE.hover_rotor_speed).pack()
+    fc.set_position(np.array([0.0, 0.0, 1.0]), 0.0)
+    for k in range(ticks):
+        if not fc.idle_at(k):
+            fc.set_state(s)
+            fc.step(k)
+
+
 def main(argv: list[str] | None = None) -> None:
-    from quadlab.control.calibration import fit_thrust
+    from quadlab.control.calibration import fit_thrust, to_vehicle_file
+    from quadlab.control.firmware import firmware_available
     from quadlab.control.flightlogs import read_log, read_usable
     from quadlab.control.flightlogs.splits import split
+    from quadlab.control.replay import replay
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
@@ -67,6 +88,14 @@ def main(argv: list[str] | None = None) -> None:
         peer = median_time(lambda: dec.decode(str(usd)), args.repeats) if dec else float("nan")
         rows.append(("micro-SD log, 25.7 s", ours, "firmware cfusdlog.decode", peer))
     train, _ = split(LOGS / "nanobench")
+    rec = read_log(nb)
+    vehicle = to_vehicle_file(fit_thrust(read_usable(train)[0]))
+    if firmware_available():
+        res = replay(rec, vehicle=vehicle)
+        ours = median_time(lambda: replay(rec, vehicle=vehicle), args.repeats)
+        peer = median_time(lambda: _controller_alone(rec.controller, len(res.t)), args.repeats)
+        span = res.window[1] - res.window[0]
+        rows.append((f"replay, {span:.1f} s window", ours, "firmware controller alone", peer))
 
     def calibrate() -> None:
         fit_thrust(read_usable(train)[0])

@@ -12,6 +12,7 @@ from quadlab.experiments.cli.plan import (
     add_trajectory_options,
     read_trajectory_file,
     trajectory_from_args,
+    vehicle_from_args,
 )
 from quadlab.experiments.results import strict_json
 
@@ -58,6 +59,7 @@ def _certify(args: argparse.Namespace) -> int:
         from quadlab.experiments.cli import UsageError
 
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    vehicle, spreads = vehicle_from_args(args)
     recorded = None
     if args.trajectory:
         world = load_world(args.map)
@@ -69,15 +71,19 @@ def _certify(args: argparse.Namespace) -> int:
     if args.scenarios:
         spec = ScenarioSpec.load(args.scenarios)
     else:
-        spec = recorded or ScenarioSpec()
+        spec = replace(recorded or ScenarioSpec(), **spreads)  # the calibration's spreads
     named = parse_setups(args.trackable_by) if args.trackable_by is not None else ()
     if named:  # ('none' optimises uncertified and leaves the set as it is)
         spec = replace(spec, setups=named)
-    cert = certify(traj, world, spec, args.margin, processes=args.jobs)
+    kw = {} if vehicle is None else {"model": vehicle}
+    cert = certify(traj, world, spec, args.margin, processes=args.jobs, **kw)
     doc = {
         **cert.as_dict(),
         "setups": list(spec.setups),
         "set_from": _source(args, recorded, bool(named)),
+        "vehicle": args.vehicle,
+        "battery": None if vehicle is None else vehicle.battery,
+        "spreads_from_vehicle": sorted(spreads) if not args.scenarios else [],
     }
     if args.json:
         print(strict_json(doc))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from quadlab.experiments.cli.plan import add_vehicle_options, vehicle_from_args
 from quadlab.experiments.combos import DEFAULT_TRAJECTORIES, PLANNERS, TRAJECTORIES
 
 
@@ -30,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-topp", action="store_true", help="skip the time-optimal bound")
     p.add_argument("--no-progress", action="store_true")
+    add_vehicle_options(p)
     p.add_argument(
         "--preset",
         choices=["report"],
@@ -55,6 +57,7 @@ def _compare(args: argparse.Namespace) -> int:
         from quadlab.experiments.cli import UsageError
 
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    vehicle, spreads = vehicle_from_args(args)
     if args.preset == "report":
         from quadlab.experiments.scripts.report_maze import LEGS
 
@@ -85,6 +88,8 @@ def _compare(args: argparse.Namespace) -> int:
         margin=args.margin,
         seed=args.seed,
         topp=not args.no_topp,
+        vehicle=vehicle,
+        spreads=tuple(sorted(spreads.items())),
     )
     bar.close()
     bar_chart(rows, f"{args.out}/flight_times.png")

@@ -30,6 +30,7 @@ from quadlab.experiments.cli.plan import (
     read_trajectory_file,
     trackable_names,
     trajectory_from_args,
+    vehicle_from_args,
 )
 from quadlab.experiments.combos import TRAJECTORIES
 
@@ -98,12 +99,14 @@ def _export(args: argparse.Namespace) -> int:
     from quadlab.trajopt.verify import verify_trajectory
 
     out = Path(args.out)
+    vehicle, _ = vehicle_from_args(args)
+    flown_by = vehicle or CRAZYFLIE
     loops = ("report", *lab_loops())
     setups = tracking_controllers(loops)
     if args.trajectory:  # a file made elsewhere: exported and flown as it is
         world = load_world(args.map)
         traj, record = read_trajectory_file(args, world)
-        limits = loop_limits(loops)
+        limits = loop_limits(loops, vehicle=vehicle)
         check = verify_trajectory(world, traj, args.margin)
         kind, planner, path, plan_margin = "file", None, traj.evaluate(traj.breaks), None
         summary = {
@@ -144,7 +147,7 @@ def _export(args: argparse.Namespace) -> int:
     except ExportRefused as exc:  # exported without the Crazyflie file, not flown onboard
         cf = {"file": None, "reason": str(exc)}
         setups = {n: c for n, c in setups.items() if c.loop != "onboard"}
-    logs = {n: fly(traj, world, c) for n, c in setups.items()}
+    logs = {n: fly(traj, world, c, vehicle=flown_by) for n, c in setups.items()}
     flights = {}
     for n, log in logs.items():
         f = log.summary()
@@ -184,7 +187,8 @@ def _export(args: argparse.Namespace) -> int:
         "flights": flights,
         "simulation": {
             **flights["report"],
-            "vehicle": asdict(CRAZYFLIE),
+            "vehicle": asdict(flown_by),
+            "vehicle_file": args.vehicle,
             "gains": {k: v.tolist() for k, v in asdict(report_gains()).items()},
         },
         "software": software_versions(),

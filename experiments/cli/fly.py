@@ -13,6 +13,7 @@ from quadlab.experiments.cli.plan import (
     add_trajectory_options,
     read_trajectory_file,
     trajectory_from_args,
+    vehicle_from_args,
 )
 from quadlab.experiments.results import strict_json
 
@@ -107,6 +108,7 @@ def _fly(args: argparse.Namespace) -> int:
     from quadlab.trajopt.phase_plane import phase_plane_bound
 
     setup = setup_from_args(args)  # bad loop settings are refused before any planning
+    vehicle, _ = vehicle_from_args(args)
     if args.trajectory:
         world = load_world(args.map)
         traj, record = read_trajectory_file(args, world)
@@ -116,7 +118,7 @@ def _fly(args: argparse.Namespace) -> int:
         if outside:
             print(outside, file=sys.stderr)
             out["warning"] = outside
-        thrust = loop_limits((setup.name,)).thrust_accel  # the loop's own ceiling
+        thrust = loop_limits((setup.name,), vehicle=vehicle).thrust_accel  # the loop's own
         bound = phase_plane_bound(traj, thrust) if traj.degree >= 3 else None
     else:
         world, res = trajectory_from_args(args)
@@ -127,7 +129,8 @@ def _fly(args: argparse.Namespace) -> int:
             "trajectory_keeps_margin": res.check.ok,
         }
         bound = res.summary().get("time_optimal_bound")  # the smooth kinds only
-    log = fly(traj, world, setup, robot_radius=args.robot_radius)
+    kw = {} if vehicle is None else {"vehicle": vehicle}
+    log = fly(traj, world, setup, robot_radius=args.robot_radius, **kw)
     out = {
         **log.summary(),
         **out,
@@ -135,6 +138,8 @@ def _fly(args: argparse.Namespace) -> int:
         "planner": planner,
         **setup.describe(),
         "nan_outputs": log.info.get("nan_outputs", 0),
+        "vehicle": args.vehicle,
+        "battery": None if vehicle is None else vehicle.battery,
     }
     for k in ("uploaded_pieces", "dropped_packets"):
         if k in log.info:

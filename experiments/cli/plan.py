@@ -85,6 +85,48 @@ def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> Non
         "or the command says why none is; 'none': the optimised trajectory, uncertified",
     )
     p.add_argument("--speed", type=float, default=1.0, help="m/s")
+    add_vehicle_options(p)
+
+
+def add_vehicle_options(p: argparse.ArgumentParser) -> None:
+    """``--vehicle`` and ``--battery`` (``vehicle_from_args``)."""
+    p.add_argument(
+        "--vehicle",
+        default=None,
+        metavar="V.json",
+        help="the drone: a vehicle file from 'quadlab calibrate' (its mass and thrust curve; "
+        "its flights' thrust spread sets the scenario set's) or a JSON object of "
+        "control.vehicle.VehicleParams fields; default the Crazyflie 2.x model",
+    )
+    p.add_argument(
+        "--battery",
+        type=float,
+        default=None,
+        metavar="V",
+        help="battery voltage the thrust ceiling is taken at (through the firmware's battery "
+        "compensation; default: the least a calibrated vehicle's flights flew at, else 3.7 V)",
+    )
+
+
+def vehicle_from_args(args: argparse.Namespace):
+    """(VehicleParams or None, scenario spreads) of ``--vehicle`` and ``--battery``: None for
+    the default vehicle on the default battery."""
+    from quadlab.control.errors import ControlError
+    from quadlab.experiments.cli import UsageError
+
+    path, battery = getattr(args, "vehicle", None), getattr(args, "battery", None)
+    if path is None and battery is None:
+        return None, {}
+    if path is None:
+        from quadlab.control.vehicle import CRAZYFLIE
+
+        try:
+            return CRAZYFLIE.with_changes(battery=battery), {}
+        except ControlError as exc:
+            raise UsageError(f"--battery {battery:g}: {exc}") from None
+    from quadlab.control.calibration import vehicle_params
+
+    return vehicle_params(path, battery)
 
 
 def add_relative_option(p: argparse.ArgumentParser) -> None:
@@ -124,6 +166,7 @@ def trajectory_from_args(
         from quadlab.experiments.cli import UsageError
 
         raise UsageError("--relative applies to a --trajectory file only")
+    vehicle, spreads = vehicle_from_args(args)
     world = load_world(args.map)
     optimize = args.optimize_time if optimize_time is None else optimize_time
     res = make_trajectory(
@@ -134,6 +177,8 @@ def trajectory_from_args(
         margin=args.margin,
         optimize_time=optimize,
         trackable_by=trackable_names(args.trackable_by, optimize),
+        vehicle=vehicle,
+        spreads=spreads or None,
         **plan_options(args),
     )
     return world, res

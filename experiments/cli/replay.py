@@ -34,6 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the controller sees the logged estimate's error against motion capture",
     )
     p.add_argument(
+        "--no-warm-up",
+        action="store_true",
+        help="start the controller empty at the airborne phase (by default it is first run "
+        "over the logged take-off, so its integrators start as the real one's did)",
+    )
+    p.add_argument(
         "--csv",
         default=None,
         metavar="SIM.csv",
@@ -54,7 +60,13 @@ def _replay(args: argparse.Namespace) -> int:
 
     vehicle = read_vehicle(args.vehicle) if args.vehicle else None
     rec = read_log(args.log)
-    res = replay(rec, args.controller, vehicle, estimate_error=args.estimate_error)
+    res = replay(
+        rec,
+        args.controller,
+        vehicle,
+        estimate_error=args.estimate_error,
+        warm_up=not args.no_warm_up,
+    )
     if args.csv:
         cols, rows = res.table()
         np.savetxt(args.csv, rows, delimiter=",", header=",".join(cols), comments="", fmt="%.9f")
@@ -65,6 +77,7 @@ def _replay(args: argparse.Namespace) -> int:
         "log": args.log,
         "controller": res.controller,
         "vehicle": args.vehicle,
+        "warm_up": not args.no_warm_up,
         **m,
         "replay_wall_time_s": res.wall_time,
     }

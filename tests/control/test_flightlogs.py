@@ -7,6 +7,7 @@ absent; their licences stay there)."""
 
 from __future__ import annotations
 
+import gzip
 import json
 
 import numpy as np
@@ -133,7 +134,7 @@ def test_the_log_command_says_what_a_log_holds(flight_log, capsys):
 
 def test_the_official_split_holds_out_both_controllers_and_two_patterns(flight_log):
     train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
-    assert len(train) == 27 and len(test) == 16
+    assert len(train) == 24 and len(test) == 13  # 43 files less the 6 repeated recordings
     names = [p.name for p in test]
     assert any(n.startswith("mellinger_") for n in names) and any(
         n.startswith("pid_") for n in names
@@ -142,16 +143,51 @@ def test_the_official_split_holds_out_both_controllers_and_two_patterns(flight_l
     assert not any(p.name.startswith(("B3_figure8", "B8_star")) for p in train)
 
 
+def test_no_recording_is_on_both_sides_of_the_split_or_counted_twice(flight_log):
+    """Files whose Vicon clocks overlap hold the same flight: the six unprefixed ones that
+    repeat a prefixed file (TWINS) match it sample for sample, take its controller, and
+    the split keeps neither side from seeing one flight twice."""
+    from quadlab.control.flightlogs.nanobench import TWINS
+
+    folder = flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent
+    spans = {}
+    for p in sorted(folder.glob("*.csv.gz")):
+        t = np.loadtxt(gzip.open(p, "rt"), delimiter=",", skiprows=1, usecols=0)
+        spans[p.name.split(".csv")[0]] = (t[0], t[-1])
+    overlapping = {
+        (a, b)
+        for a, (a0, a1) in spans.items()
+        for b, (b0, b1) in spans.items()
+        if a < b and min(a1, b1) > max(a0, b0)
+    }
+    assert overlapping == {tuple(sorted(pair)) for pair in TWINS.items()}
+    for plain, twin in TWINS.items():
+        a, b = read_log(folder / f"{plain}.csv.gz"), read_log(folder / f"{twin}.csv.gz")
+        tt = np.linspace(max(a.t[0], b.t[0]), min(a.t[-1], b.t[-1]), 200)
+        for i in range(3):
+            np.testing.assert_allclose(
+                np.interp(tt, a.t, a.position[:, i]),
+                np.interp(tt, b.t, b.position[:, i]),
+                atol=1e-9,
+            )
+        assert a.controller == b.controller == twin.split("_")[0]
+    train, test = split(folder)
+    used = {p.name.split(".csv")[0] for p in train + test}
+    assert not used & set(TWINS)
+
+
 def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_ones(
     flight_log, tmp_path, capsys
 ):
     """The equation-error fit on the split's training side, judged on the held-out side by
     the acceptance check's formulas: vertical acceleration from duty and battery through
-    thrust_cubic and mass alone, and the hover duty at the logged voltage. Measured: 0.278
-    m/s^2 mean, 0.598 max (two fast trefoils); hover duty within 4.1 %. Bounds: the mean
-    0.30 and the worst 0.65 m/s^2, hover 5 % (the issue's 0.5 m/s^2 and 3 % are not met on
-    every flight yet: the steady cubic has no motor lag). The drone gets about 0.37 of the
-    firmware model's thrust per command at the stated 27 g, plus an offset."""
+    thrust_cubic and mass alone, and the hover duty at the logged voltage. Measured on the 13
+    held-out flights: 0.268 m/s^2 mean, 0.596 max (pid_B9_trefoil_fast_rep2; the other 12
+    <= 0.43); hover duty within 4.0 % on the 9 with hover samples (8 within 3 %). Bounds:
+    the mean 0.30 and the worst 0.65 m/s^2, hover 5 % (the issue's 0.5 m/s^2 and 3 % are
+    not met on every flight: a motor lag or delay in the fit does not close it, 0.268 ->
+    0.265 at best). The drone gets about 0.37 of the firmware model's thrust per command at
+    the stated 27 g, plus an offset."""
     train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
     out = tmp_path / "vehicle.json"
     args = ["calibrate", *map(str, train), "--holdout", *map(str, test), "--out", str(out)]
@@ -161,7 +197,7 @@ def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_o
     res = doc["residuals"]
     assert res["held_out"]["mean"] <= 0.30 and res["held_out"]["max"] <= 0.65
     hover = [v for v in res["hover_rel_held_out"].values() if v is not None]  # nan: no hover
-    assert len(hover) >= 10 and max(abs(v) for v in hover) <= 0.05
+    assert len(hover) >= 9 and max(abs(v) for v in hover) <= 0.05
     assert 0.30 <= doc["thrust_ratio"] <= 0.45
     assert doc["mass"] == 0.027 and "not fitted" in doc["identifiable"]
     # the file reads back, and at its battery range the drone has less than the 0.48 N
@@ -214,10 +250,10 @@ def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
     """A held-out Mellinger flight replayed with the calibrated thrust: the simulation
     starts from the logged state and is never reset (no step beyond 5 m/s x dt), covers
     the acceptance check's airborne window, and hangs below its setpoint as the real drone
-    does (9-11 cm; the default vehicle's 0.12 N per command held it near 0). Measured:
-    0.093 m RMS against Vicon (0.124 m with the default vehicle), real/simulated tracking
-    0.266/0.287 m; bounds 0.11 m and 20 % (the issue's 4 cm needs the motor lag, delay and
-    drag fitted too: not yet)."""
+    does (9-11 cm; the default vehicle's 0.12 N per command held it near 0). Measured,
+    with the controller warmed up on the logged take-off: 0.089 m RMS against Vicon (0.124 m
+    with the default vehicle), real/simulated tracking 0.266/0.285 m; bounds 0.11 m and 20 %
+    (the issue's 4 cm is not met)."""
     import importlib.util
 
     log = flight_log(NB + "mellinger_B9_trefoil_slow_rep2.csv.gz")
@@ -245,3 +281,19 @@ def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
     real_dz = np.mean(rec.position[w, 2] - rec.setpoint_position[w, 2])
     sim_dz = np.mean(np.interp(rec.t[w], table["t"], table["z"]) - rec.setpoint_position[w, 2])
     assert real_dz < -0.08 and abs(sim_dz - real_dz) < 0.03
+
+
+def test_the_warmed_up_controller_starts_a_pid_replay_as_the_real_one_did(
+    firmware, flight_log, calibrated
+):
+    """The PID holds the weight in its height integrators: started empty at the airborne
+    phase, a replay sags for seconds; run first over the logged take-off it does not.
+    Measured on the held-out pid_B9_trefoil_slow_rep2: 0.050 m RMS warmed against 0.093 m
+    cold; bounds 0.07 m and a third less."""
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.replay import replay
+
+    rec = read_log(flight_log(NB + "pid_B9_trefoil_slow_rep2.csv.gz"))
+    warm = replay(rec, vehicle=calibrated).metrics["position_rmse_m"]
+    cold = replay(rec, vehicle=calibrated, warm_up=False).metrics["position_rmse_m"]
+    assert warm <= 0.07 and warm <= cold * 2 / 3, (warm, cold)

@@ -158,3 +158,71 @@ def test_compare_says_per_kind_which_failures_are_expected(shared_map, tmp_path,
     assert by["min-snap-flight-ready"]["certified_for"] == "report"
     assert by["constant-velocity"]["certified_for"] is None
     assert "certified for" in text.splitlines()[0]
+
+
+WEAK_VEHICLE = {"mass": 0.027, "thrust_cubic": [0.02155, 0.02214, -0.00909, 0.00230]}
+"""The curve quadlab calibrate fits on the shared NanoBench flights (rounded), 27 g."""
+
+
+@pytest.mark.parametrize(
+    "cmd",
+    [
+        ["fly", "lab_maze_1"],
+        ["trajectory", "lab_maze_1", "--csv", "T"],
+        ["certify", "lab_maze_1"],
+        ["export", "lab_maze_1", "--kind", "min-snap", "--out", "O"],
+        ["compare", "lab_maze_1", "--out", "O"],
+    ],
+)
+@pytest.mark.parametrize(
+    ("doc", "words"),
+    [
+        ({**WEAK_VEHICLE, "mas": 0.03}, "unknown key 'mas'"),
+        ({**WEAK_VEHICLE, "mass": -0.03}, "mass: expected a number > 0 kg"),
+        ({**WEAK_VEHICLE, "thrust_cubic": [0.1, -0.05, 0.0, 0.0]}, "the thrust falls with duty"),
+    ],
+)
+def test_a_bad_vehicle_file_exits_2_naming_the_key(cmd, doc, words, tmp_path, capsys):
+    (tmp_path / "v.json").write_text(json.dumps(doc))
+    args = [str(tmp_path / a) if a in ("T", "O") else a for a in cmd]
+    assert main([*args, "--vehicle", str(tmp_path / "v.json")]) == 2
+    err = capsys.readouterr().err
+    _one_line(err, f"quadlab: error: {tmp_path / 'v.json'}: ")
+    assert words in err
+
+
+def test_a_battery_out_of_range_exits_2(capsys):
+    assert main(["fly", "lab_maze_1", "--battery", "1.5"]) == 2
+    _one_line(capsys.readouterr().err, "quadlab: error: --battery 1.5: ")
+
+
+def test_a_drone_too_weak_for_the_thrust_rule_exits_1(tmp_path, capsys):
+    """At its flights' least battery (3.04 V) the calibrated drone makes 1.05 g: 80 % of it
+    cannot hold its weight, a request without a safe answer."""
+    doc = {**WEAK_VEHICLE, "battery_range": [3.04, 3.9]}
+    (tmp_path / "weak.json").write_text(json.dumps(doc))
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    args += ["--vehicle", str(tmp_path / "weak.json"), "--csv", str(tmp_path / "t.csv")]
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    _one_line(err, "quadlab: not flight-ready: vehicle weak makes 10.")
+    assert "(1.05 g) at its rotors' full thrust" in err
+
+
+def test_fly_and_certify_with_a_calibrated_vehicle(tmp_path, capsys):
+    """--vehicle flies the calibrated drone (its battery reported) and certify takes the
+    set's thrust spread from the calibration (twice its thrust_spread)."""
+    doc = {**WEAK_VEHICLE, "battery_range": [3.04, 3.9], "thrust_spread": 0.02}
+    (tmp_path / "cal.json").write_text(json.dumps(doc))
+    veh = ["--vehicle", str(tmp_path / "cal.json"), "--battery", "3.9"]
+    assert main(["fly", "lab_maze_1", *veh, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["battery"] == 3.9 and out["success"]
+    assert main(["trajectory", "lab_maze_1", "--csv", str(tmp_path / "t.csv")]) == 0
+    capsys.readouterr()
+    args = ["certify", "lab_maze_1", "--trajectory", str(tmp_path / "t.csv"), *veh]
+    main([*args, "--trackable-by", "report", "--json"])  # the verdict aside: the set it flew
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["battery"] == 3.9 and doc["spreads_from_vehicle"] == ["thrust_error"]
+    thrusts = {r["scenario"] for r in doc["rows"] if "thrust" in r["scenario"]}
+    assert any("thrust +4.0%" in s for s in thrusts), thrusts
