@@ -1,0 +1,101 @@
+"""From a real flight to a trajectory certified for that drone, in five steps through the
+library (the command-line equivalents are in README.md, "Real flights"):
+
+1. read a recorded flight (``control.flightlogs.read_log``) and say what it holds;
+2. calibrate the thrust curve on the official split's training flights
+   (``control.calibration.fit_thrust``), judged on the held-out ones;
+3. replay the held-out flight through its firmware controller on the calibrated drone
+   (``control.replay``): simulated against real;
+4. make the drone a ``VehicleParams`` on a battery (``VehicleFile.params``) and the scenario
+   set's spreads from the calibration (``VehicleFile.scenario_spreads``);
+5. plan the flight-ready trajectory for that drone and read its certificate.
+
+    python -m quadlab.experiments.scripts.real_flight_example [MAP] [--battery V]
+
+Data: NanoBench (Ullah and Baca, "NanoBench: A Multi-Task Benchmark Dataset for
+Nano-Quadrotor System Identification, Control, and State Estimation", arXiv 2603.09908,
+2026; BSD 3-Clause), read from ``../shared/flight-logs/nanobench``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from quadlab.control.calibration import fit_thrust, to_vehicle_file
+from quadlab.control.flightlogs import read_log, read_usable
+from quadlab.control.flightlogs.splits import split
+from quadlab.control.replay import replay
+from quadlab.experiments.pipeline import make_trajectory
+from quadlab.maps import load_world
+
+NANOBENCH = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
+FLIGHT = "mellinger_B9_trefoil_slow_rep2.csv.gz"
+"""A held-out Mellinger flight."""
+
+
+def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH) -> dict:
+    """The five steps; returns their figures (SI units)."""
+    rec = read_log(folder / FLIGHT)  # 1
+    held = rec.phase("airborne")
+    train, test = split(folder)  # 2
+    train_recs, _ = read_usable(train)
+    test_recs, _ = read_usable(test)
+    vfile = to_vehicle_file(fit_thrust(train_recs), test_recs)
+    res = replay(rec, vehicle=vfile)  # 3
+    vb = battery if battery is not None else vfile.battery_range[1]
+    vehicle, spreads = vfile.params(vb), vfile.scenario_spreads()  # 4
+    world = load_world(world_path)  # 5
+    out: dict[str, Any] = {
+        "flight": {"controller": rec.controller, "airborne_s": [held.start, held.end]},
+        "calibration": {
+            "thrust_ratio": vfile.thrust_ratio,
+            "held_out_az_rmse": vfile.residuals["held_out"]["mean"],
+            "battery_range": list(vfile.battery_range or ()),
+        },
+        "replay": {k: res.metrics[k] for k in ("position_rmse_m", "tracking_rms_real_m")},
+        "vehicle": {"battery": vb, "max_thrust_n": vehicle.max_thrust, **spreads},
+    }
+    res_t = make_trajectory(
+        world,
+        "min-snap",
+        optimize_time=True,
+        trackable_by=("report",),
+        vehicle=vehicle,
+        spreads=spreads,
+    )
+    cert = res_t.options["certificate"]
+    out["trajectory"] = {
+        "duration": res_t.trajectory.duration,
+        "flight_ready": cert["flight_ready"],
+        "scenarios": cert["scenarios"],
+        "certified_vehicle": cert["vehicle"],
+    }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("map", nargs="?", default="lab_maze_1")
+    ap.add_argument("--battery", type=float, default=None)
+    args = ap.parse_args(argv)
+    out = run(args.map, args.battery)
+    c, r, v, t = out["calibration"], out["replay"], out["vehicle"], out["trajectory"]
+    print(
+        f"calibrated: {c['thrust_ratio']:.3f} of the firmware's thrust per command, "
+        f"held-out vertical acceleration RMSE {c['held_out_az_rmse']:.3f} m/s^2"
+    )
+    print(
+        f"replay of {FLIGHT} ({out['flight']['controller']}): {r['position_rmse_m']:.3f} m RMS "
+        "from the real path"
+    )
+    print(
+        f"on {v['battery']:.2f} V: {v['max_thrust_n']:.3f} N at full duty; flight-ready "
+        f"{t['flight_ready']} over {t['scenarios']} scenarios, {t['duration']:.2f} s"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

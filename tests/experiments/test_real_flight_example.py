@@ -1,0 +1,28 @@
+"""The README's real-flight example end to end: a log read, the thrust calibrated on the
+official split, the held-out flight replayed, and a trajectory certified for that drone.
+
+Data: NanoBench (Ullah and Baca, arXiv 2603.09908, 2026; BSD 3-Clause), read from
+../shared/flight-logs (skipped when absent)."""
+
+from __future__ import annotations
+
+import pytest
+
+
+def test_log_calibrate_replay_certify(firmware, flight_log):
+    """Measured: 0.371 of the firmware's thrust per command, held-out az RMSE 0.268 m/s^2,
+    replay 0.089 m, lab_maze_1 flight-ready in 1.74 s on 3.88 V with the calibration's
+    +-3.8 % thrust range; bounds as in the tests of each step."""
+    from quadlab.experiments.scripts.real_flight_example import FLIGHT, run
+
+    folder = flight_log("nanobench/" + FLIGHT).parent
+    out = run("lab_maze_1", folder=folder)
+    assert out["flight"]["controller"] == "mellinger"
+    assert 0.30 <= out["calibration"]["thrust_ratio"] <= 0.45
+    assert out["calibration"]["held_out_az_rmse"] <= 0.30
+    assert out["replay"]["position_rmse_m"] <= 0.11
+    hi = out["calibration"]["battery_range"][1]
+    assert out["vehicle"]["battery"] == hi and 0.0 < out["vehicle"]["thrust_error"] < 0.1
+    t = out["trajectory"]
+    assert t["flight_ready"] and t["certified_vehicle"]["battery"] == pytest.approx(hi)
+    assert t["certified_vehicle"]["mass"] == 0.027 and 1.0 < t["duration"] < 4.0
