@@ -1,30 +1,24 @@
 """quadlab.control: the Crazyflie model, the SE(3) geometric controller and the simulator."""
 
-from quadlab.control.batch import simulate_batch
-from quadlab.control.controller import ControlCommand, SE3Controller
-from quadlab.control.disturbances import Disturbances
-from quadlab.control.dynamics import Quadrotor
-from quadlab.control.errors import ControlError
-from quadlab.control.gains import Gains, report_gains, rotorpy_gains
-from quadlab.control.simulator import FlightLog, simulate
-from quadlab.control.state import State
-from quadlab.control.vehicle import CRAZYFLIE, GRAVITY, VehicleParams, load_vehicle
+from quadlab.maps.lazy_exports import lazy_exports
 
-__all__ = [
-    "CRAZYFLIE",
-    "GRAVITY",
-    "ControlCommand",
-    "ControlError",
-    "Disturbances",
-    "FlightLog",
-    "Gains",
-    "Quadrotor",
-    "SE3Controller",
-    "State",
-    "VehicleParams",
-    "load_vehicle",
-    "report_gains",
-    "rotorpy_gains",
-    "simulate",
-    "simulate_batch",
-]
+_EXPORTS = {
+    "CRAZYFLIE": "vehicle",
+    "ControlCommand": "controller",
+    "ControlError": "errors",
+    "Disturbances": "disturbances",
+    "FlightLog": "simulator",
+    "GRAVITY": "vehicle",
+    "Gains": "gains",
+    "Quadrotor": "dynamics",
+    "SE3Controller": "controller",
+    "State": "state",
+    "VehicleParams": "vehicle",
+    "load_vehicle": "vehicle",
+    "report_gains": "gains",
+    "rotorpy_gains": "gains",
+    "simulate": "simulator",
+    "simulate_batch": "batch",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

@@ -11,7 +11,7 @@ maxima bounds every setup's prediction from above.
 from __future__ import annotations
 
 from quadlab.control.errors import ControlError
-from quadlab.control.loops import FlightSetup
+from quadlab.control.flight_setup import FlightSetup
 from quadlab.trajopt.spatiotemporal.budget import TrackingBudget
 
 CALIBRATED: dict[str, TrackingBudget] = {

@@ -20,7 +20,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from quadlab.control.errors import ControlError
-from quadlab.control.loops import GROUND_CONTROLLERS, FlightSetup, ground_controller
+from quadlab.control.flight_setup import GROUND_CONTROLLERS, FlightSetup
+from quadlab.control.loops import ground_controller
 from quadlab.control.vehicle import GRAVITY
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from quadlab.control.batch import simulate_batch
 from quadlab.control.disturbances import Disturbances
 from quadlab.control.errors import ControlError
-from quadlab.control.loops import FlightSetup, Link
+from quadlab.control.flight_setup import FlightSetup, Link
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 from quadlab.maps import World
 

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from quadlab.control.errors import ControlError
-from quadlab.control.loops import FlightSetup, Link, fly
+from quadlab.control.flight_setup import FlightSetup, Link
+from quadlab.control.loops import fly
 from quadlab.maps import MarginCheck, World
 from quadlab.trajopt import PiecewisePolynomial
 from quadlab.trajopt.limits import DynamicLimits, check_limits, scale_to_limits

@@ -19,14 +19,6 @@ from quadlab.maps.errors import QuadlabError
 from quadlab.trajopt.limits import check_limits
 from quadlab.trajopt.phase_plane import phase_plane_bound
 
-PLANNERS = ("astar", "dijkstra", "rrtconnect")
-"""Default planners: the report's two grid searches and one OMPL planner (RRT-Connect, which
-stops at its first solution and so is reproducible for a seed; BIT* is time-limited)."""
-TRAJECTORIES = ("constant-velocity", "min-snap", "min-snap-flight-ready", "min-snap-optimized")
-"""Trajectory kinds: the report's two, the flight-ready one (``experiments.flight_ready``,
-certified across FLIGHT_READY_SETUPS' scenario set) and the uncertified optimised one."""
-DEFAULT_TRAJECTORIES = TRAJECTORIES[:3]
-"""What ``compare`` runs by default."""
 KIND_NOTES = {
     "constant-velocity": "the report's: the dense path at constant speed, uncertified",
     "min-snap": "a naive baseline: minimum snap through the shortcut waypoints, uncertified; "

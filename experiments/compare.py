@@ -8,13 +8,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from quadlab.experiments.combos import (
-    DEFAULT_TRAJECTORIES,
-    PLANNERS,
-    TRAJECTORIES,
-    Combination,
-    run_combination,
-)
+from quadlab.experiments.combos import Combination, run_combination
+from quadlab.experiments.kinds import DEFAULT_TRAJECTORIES, PLANNERS, TRAJECTORIES
 from quadlab.experiments.results import ResultStore
 from quadlab.maps import bundled_names, load_world
 from quadlab.planners import METHODS

@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
+from quadlab.experiments.kinds import KINDS
 from quadlab.maps import MarginCheck, World
 from quadlab.planners import NoPathError, PlanResult, plan
 from quadlab.trajopt import (
@@ -22,11 +23,6 @@ from quadlab.trajopt.verify import verify_trajectory
 
 if TYPE_CHECKING:
     from quadlab.control.vehicle import VehicleParams
-
-KINDS = ("constant-velocity", "min-snap")
-"""Trajectory kinds: the report's constant velocity on the dense path; minimum snap on the
-shortcut waypoints (distance / speed times, or with ``optimize_time`` the collision-safe,
-time-optimised and limit-scaled minimum snap of ``trajopt.safe``)."""
 
 TRACKING_ALLOWANCE = 0.05
 """m added to the flown margin for the optimised trajectory (the controller's tracking error
@@ -55,7 +51,7 @@ def loop_limits(
             (the drone is too weak, or its battery too low, for these limits).
     """
     from quadlab.control.firmware import firmware_max_thrust_accel
-    from quadlab.control.loops import FlightSetup
+    from quadlab.control.flight_setup import FlightSetup
     from quadlab.control.vehicle import CRAZYFLIE
     from quadlab.experiments.flight_ready import NotFlightReadyError
 

@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from quadlab.experiments.combos import ROW_KEYS
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -62,7 +61,11 @@ class ResultStore:
         columns: tuple[str, ...] | None = None,
     ) -> None:
         self.key_fields = key_fields
-        self.columns = columns or (*ROW_KEYS, "wall_time")
+        if columns is None:
+            from quadlab.experiments.combos import ROW_KEYS
+
+            columns = (*ROW_KEYS, "wall_time")
+        self.columns = columns
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.journal = self.folder / "results.jsonl"

@@ -98,7 +98,7 @@ def parse_config(doc: Any, src: str = "<config>") -> SweepConfig:
     """Validate a sweep config document; unknown keys (typos) are errors naming them."""
     import difflib
 
-    from quadlab.experiments.combos import TRAJECTORIES
+    from quadlab.experiments.kinds import TRAJECTORIES
     from quadlab.maps import load_world
     from quadlab.planners import METHODS
 

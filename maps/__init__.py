@@ -1,28 +1,24 @@
 """quadlab.maps: the world model, map files, occupancy grids and the collision layer."""
 
-from quadlab.maps.collision import CollisionChecker, MarginCheck, check_path, check_samples
-from quadlab.maps.errors import CollisionError, MapError, NoSolutionError, QuadlabError
-from quadlab.maps.io import bundled_names, load_world, world_from_dict, world_from_json
-from quadlab.maps.occupancy import OccupancyGrid
-from quadlab.maps.plotting import plot_world
-from quadlab.maps.validation import map_problems
-from quadlab.maps.world import World
+from quadlab.maps.lazy_exports import lazy_exports
 
-__all__ = [
-    "CollisionChecker",
-    "CollisionError",
-    "MapError",
-    "MarginCheck",
-    "NoSolutionError",
-    "OccupancyGrid",
-    "QuadlabError",
-    "World",
-    "bundled_names",
-    "check_path",
-    "check_samples",
-    "load_world",
-    "map_problems",
-    "plot_world",
-    "world_from_dict",
-    "world_from_json",
-]
+_EXPORTS = {
+    "CollisionChecker": "collision",
+    "CollisionError": "errors",
+    "MapError": "errors",
+    "MarginCheck": "collision",
+    "NoSolutionError": "errors",
+    "OccupancyGrid": "occupancy",
+    "QuadlabError": "errors",
+    "World": "world",
+    "bundled_names": "io",
+    "check_path": "collision",
+    "check_samples": "collision",
+    "load_world": "io",
+    "map_problems": "validation",
+    "plot_world": "plotting",
+    "world_from_dict": "io",
+    "world_from_json": "io",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

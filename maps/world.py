@@ -14,7 +14,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from quadlab.maps import clearance as _clr
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,15 +94,21 @@ class World:
             (N,) array (or a float for one point): positive outside every box, negative
             inside one, ``inf`` in a world without obstacles.
         """
-        return _clr.points_clearance(points, self.obstacles)
+        from quadlab.maps.clearance import points_clearance
+
+        return points_clearance(points, self.obstacles)
 
     def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Exact minimum signed clearance (m) of straight segments a[i] -> b[i], (N,) array."""
-        return _clr.segments_clearance(a, b, self.obstacles)
+        from quadlab.maps.clearance import segments_clearance
+
+        return segments_clearance(a, b, self.obstacles)
 
     def path_clearance(self, path: np.ndarray) -> float:
         """Exact minimum signed clearance (m) of the polyline through the (N, 3) points."""
-        return _clr.polyline_clearance(path, self.obstacles)
+        from quadlab.maps.clearance import polyline_clearance
+
+        return polyline_clearance(path, self.obstacles)
 
     # ------------------------------------------------------------------ variants
     def with_endpoints(self, start: np.ndarray | None, goal: np.ndarray | None) -> World:

@@ -4,24 +4,20 @@
 the collision layer).
 """
 
-from quadlab.planners.api import METHODS, plan
-from quadlab.planners.errors import NoPathError, PlanningError
-from quadlab.planners.grid_search import GRID_METHODS, grid_search
-from quadlab.planners.ompl_adapter import OMPL_PLANNERS
-from quadlab.planners.result import PlanResult, polyline_length
-from quadlab.planners.sampling import sampling_plan
-from quadlab.planners.shortcut import shortcut_path
+from quadlab.maps.lazy_exports import lazy_exports
 
-__all__ = [
-    "GRID_METHODS",
-    "METHODS",
-    "OMPL_PLANNERS",
-    "NoPathError",
-    "PlanResult",
-    "PlanningError",
-    "grid_search",
-    "plan",
-    "polyline_length",
-    "sampling_plan",
-    "shortcut_path",
-]
+_EXPORTS = {
+    "GRID_METHODS": "methods",
+    "METHODS": "methods",
+    "NoPathError": "errors",
+    "OMPL_PLANNERS": "ompl_adapter",
+    "PlanResult": "result",
+    "PlanningError": "errors",
+    "grid_search": "grid",
+    "plan": "api",
+    "polyline_length": "result",
+    "sampling_plan": "sampling",
+    "shortcut_path": "shortcut",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

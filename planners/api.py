@@ -8,13 +8,13 @@ from dataclasses import replace
 import numpy as np
 from quadlab.maps import World
 from quadlab.planners.errors import PlanningError
-from quadlab.planners.grid_search import GRID_METHODS, grid_search
+from quadlab.planners.grid import grid_search
+from quadlab.planners.methods import GRID_METHODS, METHODS
 from quadlab.planners.ompl_adapter import OMPL_PLANNERS
 from quadlab.planners.result import PlanResult, polyline_length, verified_path
 from quadlab.planners.sampling import sampling_plan
 from quadlab.planners.shortcut import shortcut_path
 
-METHODS = (*GRID_METHODS, *OMPL_PLANNERS)
 """Every method name ``plan`` accepts."""
 
 

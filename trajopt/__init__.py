@@ -1,26 +1,24 @@
 """quadlab.trajopt: trajectories and the QP layer (constant velocity, minimum snap, exports)."""
 
-from quadlab.trajopt.errors import ExportError, ExportRefused, SolverError, TrajoptError
-from quadlab.trajopt.flightsim_adapter import FlightsimTrajectory
-from quadlab.trajopt.generators import constant_velocity, distance_over_speed, min_snap
-from quadlab.trajopt.qp import BACKENDS, LinearConstraints, MinDerivativeProblem, QPSolution, solve
-from quadlab.trajopt.trajectory import FlatOutputs, PiecewisePolynomial, Samples
+from quadlab.maps.lazy_exports import lazy_exports
 
-__all__ = [
-    "BACKENDS",
-    "ExportError",
-    "ExportRefused",
-    "FlatOutputs",
-    "FlightsimTrajectory",
-    "LinearConstraints",
-    "MinDerivativeProblem",
-    "PiecewisePolynomial",
-    "QPSolution",
-    "Samples",
-    "SolverError",
-    "TrajoptError",
-    "constant_velocity",
-    "distance_over_speed",
-    "min_snap",
-    "solve",
-]
+_EXPORTS = {
+    "BACKENDS": "qp",
+    "ExportError": "errors",
+    "ExportRefused": "errors",
+    "FlatOutputs": "trajectory",
+    "FlightsimTrajectory": "flightsim_adapter",
+    "LinearConstraints": "qp",
+    "MinDerivativeProblem": "qp",
+    "PiecewisePolynomial": "trajectory",
+    "QPSolution": "qp",
+    "Samples": "trajectory",
+    "SolverError": "errors",
+    "TrajoptError": "errors",
+    "constant_velocity": "generators",
+    "distance_over_speed": "generators",
+    "min_snap": "generators",
+    "solve": "qp",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

@@ -19,7 +19,8 @@ import numpy as np
 from quadlab.control import CRAZYFLIE, State
 from quadlab.control import _kernels as K
 from quadlab.control.firmware import FirmwareController, firmware_module
-from quadlab.control.loops import FlightSetup, Link, fly
+from quadlab.control.flight_setup import FlightSetup, Link
+from quadlab.control.loops import fly
 from quadlab.experiments.benchmarks.timing import median_time
 from quadlab.trajopt import min_snap
 

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from quadlab.experiments.cli.plan import add_vehicle_options, vehicle_from_args
-from quadlab.experiments.combos import DEFAULT_TRAJECTORIES, PLANNERS, TRAJECTORIES
+from quadlab.experiments.kinds import DEFAULT_TRAJECTORIES, PLANNERS, TRAJECTORIES
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -32,7 +32,7 @@ from quadlab.experiments.cli.plan import (
     trajectory_from_args,
     vehicle_from_args,
 )
-from quadlab.experiments.combos import TRAJECTORIES
+from quadlab.experiments.kinds import TRAJECTORIES
 
 PACKAGES = (
     "quadlab",

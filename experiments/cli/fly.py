@@ -21,7 +21,7 @@ from quadlab.experiments.results import strict_json
 def add_loop_options(p: argparse.ArgumentParser) -> None:
     """Options that choose the loop a flight is flown in (``setup_from_args``)."""
     from quadlab.control.firmware import FIRMWARE_CONTROLLERS
-    from quadlab.control.loops import GROUND_CONTROLLERS, LOOPS
+    from quadlab.control.flight_setup import GROUND_CONTROLLERS, LOOPS
 
     p.add_argument(
         "--loop",
@@ -51,7 +51,7 @@ def add_loop_options(p: argparse.ArgumentParser) -> None:
 
 def setup_from_args(args: argparse.Namespace):
     """The ``control.loops.FlightSetup`` of ``add_loop_options``' options."""
-    from quadlab.control.loops import FlightSetup, Link
+    from quadlab.control.flight_setup import FlightSetup, Link
 
     controller = args.controller or ("mellinger" if args.loop == "onboard" else "report")
     link = Link(args.link_rate, args.latency, args.drop_rate)
@@ -62,7 +62,7 @@ def uncertified_warning(record: dict | None, setup: str, source: str) -> str:
     """One warning line when a trajectory file records a certificate whose scenario set
     does not hold the ``setup`` (a ``FlightSetup`` name) it is about to be flown in; '' when
     it does, or when the file records none."""
-    from quadlab.control.loops import FlightSetup
+    from quadlab.control.flight_setup import FlightSetup
 
     cert = (record or {}).get("certificate")
     if not isinstance(cert, dict) or not cert.get("setups"):

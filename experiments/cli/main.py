@@ -35,21 +35,27 @@ COMPUTING = ("plan", "trajectory", "fly", "certify", "compare", "export", "sweep
 """Commands that run the compiled kernels (compiled first, with a word, when not cached)."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser with every subcommand registered."""
-    from quadlab.experiments.cli import (
-        calibrate,
-        certify,
-        compare,
-        export,
-        fly,
-        log,
-        maps,
-        plan,
-        replay,
-        sweep,
-        trajectory,
-    )
+COMMANDS = (
+    "maps",
+    "plan",
+    "trajectory",
+    "fly",
+    "certify",
+    "compare",
+    "export",
+    "sweep",
+    "log",
+    "replay",
+    "calibrate",
+)
+"""The subcommands, each registered by ``quadlab.experiments.cli.<name>.register``."""
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every subcommand registered, or with ``only`` that one in full (the
+    others by name: a command line imports the modules of the command it runs, not every
+    command's, so its start stays cheap)."""
+    import importlib
 
     parser = _Parser(
         prog="quadlab",
@@ -58,20 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
         "a failed flight, an optimiser that did not converge); 2 bad input. 'quadlab COMMAND --help' for each command's options.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (
-        maps,
-        plan,
-        trajectory,
-        fly,
-        certify,
-        compare,
-        export,
-        sweep,
-        log,
-        replay,
-        calibrate,
-    ):
-        command.register(sub)
+    for name in COMMANDS:
+        if only is None or name == only:
+            importlib.import_module(f"quadlab.experiments.cli.{name}").register(sub)
+        else:
+            sub.add_parser(name)
     return parser
 
 
@@ -95,7 +92,10 @@ def _what(exc: NoSolutionError) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     try:
-        args = build_parser().parse_args(argv)
+        words = list(sys.argv[1:] if argv is None else argv)
+        first = next((w for w in words if not w.startswith("-")), None)
+        only = first if first in COMMANDS else None
+        args = build_parser(only).parse_args(words)
         if args.command in COMPUTING:
             from quadlab.experiments.warmup import warm_up
 

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 from quadlab.maps import load_world
-from quadlab.planners import METHODS, plan
+from quadlab.planners.methods import METHODS
 
 
 def add_planner_options(p: argparse.ArgumentParser) -> None:
@@ -61,7 +61,7 @@ def trackable_names(option: str | None, optimize_time: bool) -> tuple[str, ...]:
 
 def add_trajectory_options(p: argparse.ArgumentParser, kind: bool = True) -> None:
     """Options of the commands that build a trajectory (trajectory, fly)."""
-    from quadlab.experiments.pipeline import KINDS
+    from quadlab.experiments.kinds import KINDS
 
     if kind:
         p.add_argument("--kind", default="constant-velocity", choices=KINDS)
@@ -194,6 +194,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _plan(args: argparse.Namespace) -> int:
+    from quadlab.planners import plan
+
     o = plan_options(args)
     r = plan(
         load_world(args.map),

@@ -10,8 +10,6 @@ from quadlab.experiments.cli.plan import (
     trajectory_from_args,
 )
 from quadlab.experiments.results import strict_json
-from quadlab.trajopt.exports import crazyflie_export
-from quadlab.trajopt.trajectory_files import write_csv
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -41,6 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _trajectory(args: argparse.Namespace) -> int:
+    from quadlab.trajopt.exports import crazyflie_export
+    from quadlab.trajopt.trajectory_files import write_csv
+
     world, res = trajectory_from_args(args)
     cf = None
     record = res.record()

@@ -105,7 +105,8 @@ def test_a_calibrated_drone_hangs_below_its_setpoint_as_the_real_one_does(firmwa
     The real Mellinger flights hang 9-11 cm low (issue 25); quadlab's default vehicle, the
     drone the firmware believes, hovers on its setpoint. Measured: -0.126 m and +0.000 m;
     bounds 0.08-0.16 m low and within 2 cm."""
-    from quadlab.control.loops import FlightSetup, fly
+    from quadlab.control.flight_setup import FlightSetup
+    from quadlab.control.loops import fly
     from quadlab.trajopt import PiecewisePolynomial
 
     hover = PiecewisePolynomial(np.array([0.0, 3.0]), np.array([[[0.0, 0.0, 1.0, 0.0]]]))

@@ -17,7 +17,8 @@ from quadlab.control.firmware import (
     motor_thrust,
     sysid_thrust,
 )
-from quadlab.control.loops import FlightSetup, fly
+from quadlab.control.flight_setup import FlightSetup
+from quadlab.control.loops import fly
 from quadlab.control.state import State
 from quadlab.trajopt import PiecewisePolynomial, min_snap
 from quadlab.trajopt.trajectory_files import crazyflie_rows

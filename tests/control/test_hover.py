@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from quadlab.control.disturbances import Disturbances
 from quadlab.control.errors import ControlError
+from quadlab.control.flight_setup import FlightSetup
 from quadlab.control.gains import report_gains
 from quadlab.control.hover import hover_range, hover_sag
-from quadlab.control.loops import FlightSetup, fly
+from quadlab.control.loops import fly
 from quadlab.control.scenarios import Scenario, ScenarioSpec
 from quadlab.control.vehicle import GRAVITY
 from quadlab.trajopt.trajectory import PiecewisePolynomial

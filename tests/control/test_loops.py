@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from quadlab.control import CRAZYFLIE, ControlError, Disturbances, simulate_batch
-from quadlab.control.loops import FlightSetup, Link, fly
+from quadlab.control.flight_setup import FlightSetup, Link
+from quadlab.control.loops import fly
 from quadlab.experiments.pipeline import make_trajectory
 from quadlab.maps import load_world
 from quadlab.trajopt import min_snap

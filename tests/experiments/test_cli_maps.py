@@ -59,3 +59,19 @@ def test_console_script_installed():
         pytest.skip("quadlab console script not on PATH")
     r = subprocess.run([exe, "maps", "check", "nope"], capture_output=True, text=True, check=False)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_a_command_imports_only_what_it_runs():
+    """``quadlab maps list`` registers and imports its own command only: no compiled
+    kernels (numba), no solvers (scipy, casadi), no simulator (a structural check; its wall
+    time is in experiments/benchmarks/bench_cli_start.py)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from quadlab.experiments.cli.main import main; main(['maps', 'list']); "
+        "print(sorted(m for m in ('numba', 'scipy', 'casadi', 'quadlab.control', "
+        "'quadlab.planners.grid') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout

@@ -97,7 +97,7 @@ def _point(problem: CorridorProblem, seed: int, spread: float):
 
 
 def _kernel(problem: CorridorProblem, c, T, weight):
-    return corridor_penalty(c, T, *lb._kernel_constants(problem), weight, lb.SMOOTH_MAX)
+    return corridor_penalty(c, T, *lb._kernel_constants(problem), weight, lb.SMOOTH_MAX, lb.MU)
 
 
 BUDGETS = st.builds(

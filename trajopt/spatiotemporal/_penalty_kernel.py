@@ -66,14 +66,27 @@ def _pnorm_back(X, norm, g, p, grad):
 
 
 @njit(cache=True)
-def _ball(X, bound, w3, grad, pen):
-    """pen plus sum_r max(|X_r|^2 / bound^2 - 1, 0)^3 over the rows of X (rows, 3), its
-    gradient times w3 / 3 added to grad."""
+def _phi(v, mu):
+    """(phi(v), phi'(v)) of a violation v > 0: the cubic v^3 for mu = 0, else the smoothed
+    exact (L1) penalty, v^3 / mu^2 - v^4 / (2 mu^3) below mu and v - mu / 2 above (C^2)."""
+    if mu == 0.0:
+        return v * v * v, 3.0 * v * v
+    if v < mu:
+        r = v / mu
+        return v * r * r * (1.0 - 0.5 * r), r * r * (3.0 - 2.0 * r)
+    return v - 0.5 * mu, 1.0
+
+
+@njit(cache=True)
+def _ball(X, bound, weight, mu, grad, pen):
+    """pen plus sum_r phi(|X_r|^2 / bound^2 - 1) over the rows of X (rows, 3) where
+    positive, its gradient times ``weight`` added to grad."""
     for r in range(X.shape[0]):
         v = (X[r, 0] ** 2 + X[r, 1] ** 2 + X[r, 2] ** 2) / bound**2 - 1
         if v > 0:
-            pen += v**3
-            d = w3 * v * v * 2 / bound**2
+            val, der = _phi(v, mu)
+            pen += val
+            d = weight * der * 2 / bound**2
             for k in range(3):
                 grad[r, k] += d * X[r, k]
     return pen
@@ -82,10 +95,11 @@ def _ball(X, bound, w3, grad, pen):
 @njit(cache=True)
 def corridor_penalty(
     c, T, P0, P1, P2, P3, lo, hi, kept, extra, scale, floor, jerk_gain, accel_gain, lim,
-    snap_weight, weight, p,
+    snap_weight, weight, p, mu,
 ):  # fmt: skip
     """(objective s, d/dc (8S, 3), explicit d/dT (S,), budgets e (S,) m) of
-    sum T + snap_weight * snap + weight * sum max(violation, 0)^3 (``lbfgs_backend``)."""
+    sum T + snap_weight * snap + weight * sum phi(max(violation, 0)) (``lbfgs_backend``;
+    phi the cubic for mu = 0, else the smoothed exact penalty of width mu: ``_phi``)."""
     S = T.shape[0]
     vmax, fmax, tan2, floor_z, jmax, g = lim[0], lim[1], lim[2], lim[3], lim[4], lim[5]
     n0, n1, n2, n3 = P0.shape[0], P1.shape[0], P2.shape[0], P3.shape[0]
@@ -123,7 +137,6 @@ def corridor_penalty(
         )
     f = 0.0
     pen = 0.0
-    w3 = 3.0 * weight
     gQ = np.zeros((S, 8, 3))
     gA = np.zeros((S, n2, 3))
     gJ = np.zeros((S, n3, 3))
@@ -140,40 +153,45 @@ def corridor_penalty(
             for k in range(3):
                 v = (lo[i, r, k] + kept[i, r] * e[i] - B[i, r, k]) / BOX_SCALE
                 if v > 0:
-                    pen += v**3
-                    d = w3 * v * v / BOX_SCALE
+                    val, der = _phi(v, mu)
+                    pen += val
+                    d = weight * der / BOX_SCALE
                     gB[r, k] -= d
                     ge[i] += d * kept[i, r]
                 v = (B[i, r, k] - hi[i, r, k] + kept[i, r] * e[i]) / BOX_SCALE
                 if v > 0:
-                    pen += v**3
-                    d = w3 * v * v / BOX_SCALE
+                    val, der = _phi(v, mu)
+                    pen += val
+                    d = weight * der / BOX_SCALE
                     gB[r, k] += d
                     ge[i] += d * kept[i, r]
         gV[:] = 0.0
-        pen = _ball(V[i], vmax, w3, gV, pen)  # speed
+        pen = _ball(V[i], vmax, weight, mu, gV, pen)  # speed
         for r in range(n2):
             ax, ay, fz = A[i, r, 0], A[i, r, 1], A[i, r, 2] + g
             h2 = ax * ax + ay * ay
             v = (h2 + fz * fz) / fmax**2 - 1  # thrust ball
             if v > 0:
-                pen += v**3
-                d = w3 * v * v * 2 / fmax**2
+                val, der = _phi(v, mu)
+                pen += val
+                d = weight * der * 2 / fmax**2
                 gA[i, r, 0] += d * ax
                 gA[i, r, 1] += d * ay
                 gA[i, r, 2] += d * fz
             v = (h2 - tan2 * fz * fz) / g**2  # tilt
             if v > 0:
-                pen += v**3
-                d = w3 * v * v * 2 / g**2
+                val, der = _phi(v, mu)
+                pen += val
+                d = weight * der * 2 / g**2
                 gA[i, r, 0] += d * ax
                 gA[i, r, 1] += d * ay
                 gA[i, r, 2] -= d * tan2 * fz
             v = (floor_z - fz) / g  # vertical floor
             if v > 0:
-                pen += v**3
-                gA[i, r, 2] -= w3 * v * v / g
-        pen = _ball(J[i], jmax, w3, gJ[i], pen)  # jerk for the body rate
+                val, der = _phi(v, mu)
+                pen += val
+                gA[i, r, 2] -= weight * der / g
+        pen = _ball(J[i], jmax, weight, mu, gJ[i], pen)  # jerk for the body rate
         _map_back(P0, gB, 1.0, gQ[i])
         _map_back(P1, gV, 1.0 / Ti, gQ[i])
         for r in range(n1):

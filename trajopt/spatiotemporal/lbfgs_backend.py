@@ -84,6 +84,7 @@ SUBDIVISIONS = 2
 """Each piece's constraints hold on the Bernstein coefficients of this many equal halves
 (tighter hulls than the whole piece's: 5-12 % shorter trajectories on the lab's maps)."""
 SMOOTH_MAX = 4
+MU = 0.0
 """The p of the p-norm that bounds a piece's largest |jerk|^2 and |a|^2 from above."""
 
 
@@ -231,7 +232,7 @@ def solve_corridor(
             T, c, factor = unpack(xx)
             if not np.all(np.isfinite(c)):
                 return np.inf, np.zeros_like(xx)
-            f, gc, gT, _ = corridor_penalty(c, T, *constants, weight, SMOOTH_MAX)
+            f, gc, gT, _ = corridor_penalty(c, T, *constants, weight, SMOOTH_MAX, MU)
             gq, gT_implicit = minco.adjoint(T, c, gc, factor)
             gT = gT + gT_implicit
             return float(f), np.concatenate([gq.ravel(order="F"), gT * T])
@@ -305,7 +306,7 @@ def _dilated(
     coeffs = np.zeros((problem.pieces, DEGREE + 1, 4))
     coeffs[:, :, :3] = cf
     traj = PiecewisePolynomial(np.concatenate([[0.0], np.cumsum(Tf)]), coeffs)
-    budget = corridor_penalty(cf.reshape(-1, 3), Tf, *constants, 0.0, SMOOTH_MAX)[3]
+    budget = corridor_penalty(cf.reshape(-1, 3), Tf, *constants, 0.0, SMOOTH_MAX, MU)[3]
     return traj, budget
 
 

@@ -15,11 +15,11 @@ from quadlab.planners._search_kernel import best_first_search
 from quadlab.planners.altitude import height_above_support
 from quadlab.planners.endpoints import check_endpoint, snap_to_grid
 from quadlab.planners.errors import NoPathError, PlanningError
+from quadlab.planners.methods import GRID_METHODS
 from quadlab.planners.result import PlanResult, polyline_length, verified_path
 from quadlab.planners.wide_berth import clearance_deficit
 
 _NO_COST = np.zeros((1, 1, 1))
-GRID_METHODS = ("astar", "dijkstra")
 
 
 def grid_search(
