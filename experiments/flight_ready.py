@@ -89,8 +89,9 @@ class Round:
     scenario clearance (m), whether it was flight-ready, the optimisation and certification
     wall times (s; the optimisation's include the arrival rule's nominal flights and
     re-solves), the failing scenarios, the most any flown sample of a failing one missed
-    the margin or the room by (m; -inf when none did), and the certified nominal flight's
-    drift after the trajectory's end (m, ``arrival_drift``)."""
+    the margin or the room by (m; -inf when none did), the certified nominal flight's
+    drift after the trajectory's end (m, ``arrival_drift``), and the optimiser's iterations
+    over the round's solves (the arrival rule's re-solves included)."""
 
     duration: float
     worst_clearance: float
@@ -100,12 +101,14 @@ class Round:
     failing: int = 0
     worst_shortfall: float = float("-inf")
     drift: float = float("nan")
+    iterations: int = 0
 
 
 @dataclass(frozen=True, eq=False)
 class FlightReady:
     """A certified trajectory: its guide plan, corridor (S, 6), the last solution, its
-    certificate, the budget and limits it was solved with, and the rounds it took."""
+    certificate, the budget and limits it was solved with, the rounds it took, and the wall
+    times of the guide path (s: its planning) and of the corridor grown along it."""
 
     plan: PlanResult
     boxes: np.ndarray
@@ -114,11 +117,28 @@ class FlightReady:
     budget: TrackingBudget
     limits: DynamicLimits
     rounds: list[Round] = field(default_factory=list)
+    guide_time: float = 0.0
+    corridor_time: float = 0.0
 
     @property
     def optimisation_time(self) -> float:
-        """s over all rounds (corridor and solves)."""
+        """s over all rounds (the solves and the arrival rule's nominal flights)."""
         return sum(r.optimisation_time for r in self.rounds)
+
+    @property
+    def iterations(self) -> int:
+        """The optimiser's iterations over every solve of every round."""
+        return sum(r.iterations for r in self.rounds)
+
+    def timings(self) -> dict[str, float]:
+        """s: where the wall time went (``guide``, ``corridor``, ``optimisation``,
+        ``certification``)."""
+        return {
+            "guide": self.guide_time,
+            "corridor": self.corridor_time,
+            "optimisation": self.optimisation_time,
+            "certification": self.certification_time,
+        }
 
     @property
     def certification_time(self) -> float:
@@ -134,6 +154,7 @@ class FlightReady:
             "worst_scenario": w.scenario.label,
             "worst_clearance": w.min_clearance,
             "rounds": len(self.rounds),
+            "iterations": self.iterations,
             "optimisation_time": self.optimisation_time,
             "certification_time": self.certification_time,
             "pieces": len(self.boxes),
@@ -231,7 +252,8 @@ def flight_ready_trajectory(
     start, goal = p.path[0], p.path[-1]  # the planner's exact endpoints
     bud = budget or budget_for(spec.setups[:1])
     history: list[Round] = []
-    corridor_time = time.perf_counter() - t0
+    guide_time = p.planning_time
+    corridor_time = time.perf_counter() - t0 - guide_time
     durations = None
     failed: tuple[TrackingBudget, Certificate] | None = None  # the last failing round
     floors = np.zeros(len(boxes))  # s: the pieces' least durations (the arrival rule)
@@ -239,11 +261,12 @@ def flight_ready_trajectory(
     nominal = spec.scenarios()[0]  # the nominal flight of the set's first loop
 
     def one_round(b: TrackingBudget) -> tuple[CorridorSolution, Certificate, tuple]:
-        nonlocal corridor_time, floors, slowed
+        nonlocal floors, slowed
         t1 = time.perf_counter()
         sol = solve_corridor(
             _problem(world, boxes, start, goal, lim, b, floors), joins=joins, durations=durations
         )
+        iterations = sol.iterations
         # the arrival rule, on the nominal flight alone before the set certifies the result
         while slowed < ARRIVAL_ROUNDS:
             flight = simulate_batch([nominal.job(sol.trajectory, world, veh)])[0]
@@ -260,6 +283,7 @@ def flight_ready_trajectory(
                 )
             except SolverError:
                 break  # (the arrival as it was: the set certifies that)
+            iterations += sol.iterations
             floors = slower
         t2 = time.perf_counter()
         cert = certify(
@@ -272,20 +296,20 @@ def flight_ready_trajectory(
                 sol.trajectory.duration,
                 cert.worst.min_clearance,
                 cert.flight_ready,
-                t2 - t1 + corridor_time,
+                t2 - t1,
                 t3 - t2,
                 sum(not r.keeps(margin) for r in cert.results),
                 float(np.max(measured[0], initial=-np.inf)),
                 _nominal_drift(cert, sol.trajectory),
+                iterations,
             )
         )
-        corridor_time = 0.0
         return sol, cert, measured
 
     for _ in range(rounds):
         sol, cert, (shortfall, need, lost_control) = one_round(bud)
         if cert.flight_ready:
-            best = FlightReady(p, boxes, sol, cert, bud, lim, history)
+            best = FlightReady(p, boxes, sol, cert, bud, lim, history, guide_time, corridor_time)
             if failed is None:
                 return best
             return _refined(best, failed, refinements, margin, one_round)

@@ -139,6 +139,7 @@ def make_trajectory(
     trackable_by: tuple[str, ...] = (),
     vehicle: VehicleParams | None = None,
     spreads: dict | None = None,
+    point_mass: bool = False,
     **plan_options: object,
 ) -> TrajectoryResult:
     """Plan with ``method`` and build a trajectory of ``kind``.
@@ -165,6 +166,9 @@ def make_trajectory(
             one: ``control.calibration.vehicle_params``; default the Crazyflie).
         spreads: ``trackable_by`` only: ScenarioSpec fields other than the setups (e.g. a
             calibration's thrust spread, ``VehicleFile.scenario_spreads``).
+        point_mass: ``trackable_by`` only: also solve the point-mass limit through the
+            trajectory's corridor (an IPOPT solve, 0.1-2 s: a figure to report against,
+            not part of the answer) into the summary's ``point_mass_limit``.
         plan_options: passed to ``planners.plan`` (resolution, start, goal, ...).
     """
     if kind not in KINDS:
@@ -186,7 +190,15 @@ def make_trajectory(
                 limits=lim,
             )
         return flight_ready_result(
-            world, method, margin, lim, tuple(trackable_by), plan_options, vehicle, spreads
+            world,
+            method,
+            margin,
+            lim,
+            tuple(trackable_by),
+            plan_options,
+            vehicle,
+            spreads,
+            point_mass,
         )
     p = plan(
         world, method=method, margin=margin, shortcut=kind != "constant-velocity", **plan_options
@@ -258,6 +270,37 @@ def optimized_trajectory(
     return p, safe_min_snap(world, p.path, traj_margin, limits, order=order, approach=approach)
 
 
+def _point_mass_limit(boxes: object, traj: PiecewisePolynomial, thrust_accel: float) -> dict:
+    """The point-mass limit through the corridor ``boxes`` (S, 6) between ``traj``'s ends at
+    ``thrust_accel`` m/s^2: ``point_mass_limit`` (s) and the duration over it, or why IPOPT
+    gave none (``point_mass_error``; a figure to report against, its failure not raised)."""
+    from quadlab.trajopt.spatiotemporal.ipopt_backend import solve_point_mass
+    from quadlab.trajopt.spatiotemporal.point_mass import PointMassProblem
+
+    problem = PointMassProblem(
+        boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), thrust_accel
+    )
+    try:
+        try:
+            # from the trajectory's joins at bang-bang times: the same optimum as from the
+            # trajectory itself on the maps measured, in 0.1-2 s where that start took up
+            # to 25 s (maze_2022_3 across the lab's loops; generated maze 5: 9.7 s) or
+            # was called infeasible by IPOPT's restoration phase
+            pm = solve_point_mass(problem, joins=traj.joins)
+        except SolverError:
+            pm = solve_point_mass(problem, start_from=traj)
+    except SolverError as exc:
+        return {
+            "point_mass_limit": None,
+            "duration_over_point_mass": None,
+            "point_mass_error": str(exc),
+        }
+    return {
+        "point_mass_limit": pm.duration,
+        "duration_over_point_mass": traj.duration / pm.duration,
+    }
+
+
 def flight_ready_result(
     world: World,
     method: str,
@@ -267,15 +310,17 @@ def flight_ready_result(
     plan_options: dict,
     vehicle: VehicleParams | None = None,
     spreads: dict | None = None,
+    point_mass: bool = False,
 ) -> TrajectoryResult:
     """The flight-ready trajectory across ``setups``' scenario set (with ``spreads``, flown
     by ``vehicle``: ``experiments.flight_ready``) as a TrajectoryResult; its summary adds the
-    certificate, the rounds and the point-mass limit through the same corridor
-    (``trajopt.spatiotemporal.point_mass``) with the duration over it."""
+    certificate, the rounds, the optimiser's ``iterations`` over them, ``timings_s`` (guide,
+    corridor, optimisation, certification, limit) and, with ``point_mass``, the point-mass
+    limit through the trajectory's own corridor (``trajopt.spatiotemporal.point_mass``;
+    ``point_mass_limit`` with the duration over it: the corridor's limit, not the best over
+    every route, which can be 2-16 % lower)."""
     from quadlab.control.scenarios import ScenarioSpec
     from quadlab.experiments.flight_ready import flight_ready_trajectory
-    from quadlab.trajopt.spatiotemporal.ipopt_backend import solve_point_mass
-    from quadlab.trajopt.spatiotemporal.point_mass import PointMassProblem
 
     opts = {k: v for k, v in plan_options.items() if v is not None}
     spec = ScenarioSpec(setups=setups, **(spreads or {}))
@@ -283,32 +328,16 @@ def flight_ready_result(
         world, margin, limits, spec, method=method, vehicle=vehicle, **opts
     )
     traj = fr.solution.trajectory
-    t0 = time.perf_counter()
     options = {
         **fr.summary(),
         "scenario_setups": list(setups),
         "certificate": fr.certificate.record(),
     }
-    problem = PointMassProblem(
-        fr.boxes, traj.evaluate(0.0), traj.evaluate(traj.duration), limits.thrust_accel
-    )
-    try:  # a figure to report against: its failure is recorded, not raised
-        try:
-            # from the trajectory's joins at bang-bang times: the same optimum as from the
-            # trajectory itself on the maps measured, in 0.1-2 s where that start took up
-            # to 25 s (maze_2022_3 across the lab's loops; generated maze 5: 9.7 s) or
-            # was called infeasible by IPOPT's restoration phase
-            pm = solve_point_mass(problem, joins=traj.joins)
-        except SolverError:
-            pm = solve_point_mass(problem, start_from=traj)
-        options.update(
-            point_mass_limit=pm.duration, duration_over_point_mass=traj.duration / pm.duration
-        )
-    except SolverError as exc:
-        options.update(
-            point_mass_limit=None, duration_over_point_mass=None, point_mass_error=str(exc)
-        )
-    options["point_mass_time"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if point_mass:
+        options.update(_point_mass_limit(fr.boxes, traj, limits.thrust_accel))
+    limit_time = time.perf_counter() - t0 if point_mass else 0.0
+    options["timings_s"] = {**fr.timings(), "limit": limit_time}
     return TrajectoryResult(
         "min-snap-flight-ready",
         fr.plan,

@@ -179,6 +179,7 @@ def trajectory_from_args(
         trackable_by=trackable_names(args.trackable_by, optimize),
         vehicle=vehicle,
         spreads=spreads or None,
+        point_mass=getattr(args, "limit", False),
         **plan_options(args),
     )
     return world, res

@@ -28,6 +28,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "vehicle, worst scenario and version)",
     )
     p.add_argument(
+        "--limit",
+        action="store_true",
+        help="with a flight-ready trajectory: also solve the point-mass limit through its "
+        "corridor (rest to rest at the same thrust; an IPOPT solve of 0.1-2 s) and report "
+        "the duration over it",
+    )
+    p.add_argument(
         "--crazyflie",
         default=None,
         help="Crazyflie piece file to write, its record in NAME.quadlab.json beside it (refit "
@@ -68,9 +75,11 @@ def _trajectory(args: argparse.Namespace) -> int:
                 f"at the goal in {s['nominal_flight_time']:.2f} s; "
                 + (
                     f"{s['duration_over_point_mass']:.2f}x the point-mass limit "
-                    f"{s['point_mass_limit']:.2f} s"
+                    f"{s['point_mass_limit']:.2f} s through its corridor"
                     if s.get("point_mass_limit") is not None
-                    else "no point-mass limit (" + s.get("point_mass_error", "?") + ")"
+                    else "no point-mass limit (" + s["point_mass_error"] + ")"
+                    if "point_mass_error" in s
+                    else f"{s['iterations']} optimiser iterations"
                 )
                 if s.get("flight_ready")
                 else ""

@@ -32,7 +32,12 @@ def maze_row(seed: int, setups: tuple[str, ...], margin: float = 0.25) -> dict[s
     t0 = time.perf_counter()
     try:
         res = make_trajectory(
-            world, "min-snap", margin=margin, optimize_time=True, trackable_by=setups
+            world,
+            "min-snap",
+            margin=margin,
+            optimize_time=True,
+            trackable_by=setups,
+            point_mass=True,
         )
     except (NoSolutionError, TrajoptError) as exc:  # no path, solution or certificate
         return {"seed": seed, "flight_ready": False, "error": str(exc)}

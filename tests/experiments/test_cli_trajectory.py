@@ -90,7 +90,7 @@ def test_optimize_time_is_flight_ready_in_the_lab_loops_unless_told(tmp_path, ca
     from quadlab.control.scenarios import LAB_LOOPS
 
     args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
-    assert main([*args, "--csv", str(tmp_path / "t.csv")]) == 0
+    assert main([*args, "--csv", str(tmp_path / "t.csv"), "--limit"]) == 0
     s = json.loads(capsys.readouterr().out)
     loops = set(LAB_LOOPS) if firmware_available() else set()
     assert s["kind"] == "min-snap-flight-ready" and s["flight_ready"]
@@ -164,10 +164,27 @@ def test_the_text_line_says_when_the_nominal_flight_arrives_and_a_missing_limit(
         raise SolverError("IPOPT: restoration failed (test)")
 
     monkeypatch.setattr(backend, "solve_point_mass", fail)
-    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--limit"]
     args += ["--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "no point-mass limit (IPOPT: restoration failed (test))" in out
     ft = float(out.split("the nominal flight at the goal in ")[1].split(" s")[0])
     assert 1.0 < ft < 1.6  # (1.50 s measured)
+
+
+def test_trajectory_json_says_where_the_time_went(tmp_path, capsys):
+    """timings_s (guide, corridor, optimisation, certification, limit) and the optimiser's
+    iterations over every round; the point-mass limit only with --limit (0 s without)."""
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time", "--json"]
+    args += ["--trackable-by", "report", "--csv", str(tmp_path / "t.csv")]
+    assert main(args) == 0
+    s = json.loads(capsys.readouterr().out)
+    t = s["timings_s"]
+    assert set(t) == {"guide", "corridor", "optimisation", "certification", "limit"}
+    assert t["limit"] == 0.0 and "point_mass_limit" not in s
+    assert all(v >= 0 for v in t.values()) and t["optimisation"] > 0 and t["certification"] > 0
+    assert isinstance(s["iterations"], int) and s["iterations"] > 0
+    assert main([*args, "--limit"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["timings_s"]["limit"] > 0 and s["point_mass_limit"] > 0

@@ -325,7 +325,9 @@ def test_shared_maps_are_flight_ready_or_say_why(shared_map, name):
     from quadlab.experiments.pipeline import make_trajectory
 
     w = load_world(shared_map(f"{name}.json"))
-    res = make_trajectory(w, "min-snap", optimize_time=True, trackable_by=("report", "rotorpy"))
+    res = make_trajectory(
+        w, "min-snap", optimize_time=True, trackable_by=("report", "rotorpy"), point_mass=True
+    )
     s = res.summary()
     assert res.kind == "min-snap-flight-ready" and s["flight_ready"] and res.check.ok
     assert s["scenarios"] == 24 and s["worst_clearance"] >= 0.25
@@ -368,7 +370,9 @@ def test_generated_lab_mazes_are_flight_ready(seed):
     from quadlab.maps.generate import lab_maze
 
     w = lab_maze(seed)
-    res = make_trajectory(w, "min-snap", optimize_time=True, trackable_by=("report",))
+    res = make_trajectory(
+        w, "min-snap", optimize_time=True, trackable_by=("report",), point_mass=True
+    )
     s = res.summary()
     assert s["flight_ready"] and s["worst_clearance"] >= 0.25 and res.check.ok
     assert res.trajectory.num_segments <= 31
