@@ -212,6 +212,7 @@ def flight_ready_trajectory(
     refinements: int = 2,
     processes: int = 2,
     vehicle: VehicleParams | None = None,
+    optimiser: str = "lbfgsb",
     **plan_options: object,
 ) -> FlightReady:
     """Optimise, certify and tighten until flight-ready (see the module's docstring).
@@ -233,6 +234,7 @@ def flight_ready_trajectory(
         vehicle: the drone the scenarios fly and the limits' ceiling is taken of (default
             the Crazyflie, ``CRAZYFLIE``; a calibrated one from
             ``control.calibration.vehicle_params``).
+        optimiser: the corridor solve's method (``lbfgs_backend.METHODS``).
 
     Raises:
         NotFlightReadyError: still failing after ``rounds`` (the worst scenario named), or
@@ -264,7 +266,10 @@ def flight_ready_trajectory(
         nonlocal floors, slowed
         t1 = time.perf_counter()
         sol = solve_corridor(
-            _problem(world, boxes, start, goal, lim, b, floors), joins=joins, durations=durations
+            _problem(world, boxes, start, goal, lim, b, floors),
+            joins=joins,
+            durations=durations,
+            method=optimiser,
         )
         iterations = sol.iterations
         # the arrival rule, on the nominal flight alone before the set certifies the result
@@ -280,6 +285,7 @@ def flight_ready_trajectory(
                     _problem(world, boxes, start, goal, lim, b, slower),
                     joins=sol.trajectory.joins,
                     durations=sol.durations,
+                    method=optimiser,
                 )
             except SolverError:
                 break  # (the arrival as it was: the set certifies that)

@@ -22,6 +22,7 @@ KERNELS = {
     "quadlab.control._kernels": "simulate_loop",
     "quadlab.trajopt.spatiotemporal._penalty_kernel": "corridor_penalty",
     "quadlab.trajopt.spatiotemporal._minco_kernel": "gbtrf",
+    "quadlab.trajopt.spatiotemporal._lbfgs_kernel": "minimise",
 }
 """Kernel modules and one function of each whose cache index marks it compiled."""
 
@@ -59,9 +60,9 @@ def warm_up(out: TextIO = sys.stderr) -> float:
     world = load_world("empty_room")
     res = make_trajectory(world, "min-snap", optimize_time=True)
     simulate(res.trajectory, world)
-    solve_corridor(
-        CorridorProblem([[0.0, 2.0, 0.0, 2.0, 0.0, 2.0]], [0.5, 1.0, 1.0], [1.5, 1.0, 1.0])
-    )
+    box = CorridorProblem([[0.0, 2.0, 0.0, 2.0, 0.0, 2.0]], [0.5, 1.0, 1.0], [1.5, 1.0, 1.0])
+    for method in ("lbfgsb", "compiled"):
+        solve_corridor(box, method=method)
     took = time.perf_counter() - t0
     print(f"quadlab: kernels compiled in {took:.0f} s", file=out, flush=True)
     return took

@@ -4,10 +4,7 @@ trajectory (``minco``), and every constraint a cubic penalty on the Bernstein co
 of the pieces' derivatives (on each half piece). A compiled kernel (``_penalty_kernel``)
 gives the objective and its exact gradient in the coefficients (reverse mode by hand, tested
 against casadi's automatic derivative), and MINCO's adjoint (``minco.MincoSystem.adjoint``,
-one banded LU shared with the forward solve) carries it to the joins and durations; the
-durations are T = e^tau, so L-BFGS-B steps in relative time. About 0.1 ms per evaluation
-on 19 pieces (the penalty 45 us, MINCO's factor, solve and adjoint 50 us; casadi's SX
-function and scipy's banded solves took 0.55 ms).
+one banded LU shared with the forward solve) carries it to the joins and durations.
 
 The penalised objective, over pieces i with normalised coefficients q_i (Bernstein
 coefficients of the k-th derivative P_k q_i / T_i^k, on each of ``SUBDIVISIONS`` halves):
@@ -18,8 +15,21 @@ with v each constraint of ``problem``'s docstring as a ratio to its (``TIGHTENIN
 tightened) limit minus 1, the corridor's faces (less ``CORRIDOR_SLACK`` and the budget) in
 units of 1 cm, and the budget's J_i and A_i the ``SMOOTH_MAX``-norms of |jerk|^2 and |a|^2
 over the Bernstein coefficients of pieces i and i - 1 (square-rooted).
-scipy's L-BFGS-B minimises it with the joins bounded by the boxes' overlaps and the
-durations by the problem's bounds, under rising penalty weights.
+It is minimised under rising penalty weights (``WEIGHTS``) by one of two methods:
+
+- ``lbfgsb`` (the default): scipy's L-BFGS-B with the joins bounded by the boxes' overlaps
+  and the durations T = e^tau by the problem's bounds. 140-170 us an iteration on the lab's
+  maps, of which the evaluation takes 45-105 us and L-BFGS-B's own steps the rest.
+- ``compiled``: the whole solve compiled (``_lbfgs_kernel``: the evaluation and an L-BFGS
+  with the Lewis-Overton line search), without bounds: the joins are free (the corridor
+  penalties on both pieces' Bernstein coefficients keep them in the boxes' overlap;
+  bounding them through a sine map onto the overlap, as GCOPTER does, left maze_2022_3 at
+  3.04 s against 2.81 s free), T = T_min + e^tau, the upper bound checked on the result.
+  20-80 us an iteration; in the flight-ready loop (report set) the seven shared lab maps
+  optimise 1.5-4.5x faster to the same flights within 0.5 %, but it is not yet the
+  default: on test_forest the flight-ready flight is 15 % longer (6.08 against 5.31 s),
+  on maze_2026_2 it keeps 3 cm less clearance, and test_maze across report and rotorpy
+  comes out 3.7x the point-mass limit (tests/regression, tests/experiments).
 
 The penalties act on constraints tightened by ``TIGHTENING``, so what a finite weight leaves
 of a violation falls inside the true constraints; the result is then checked against the
@@ -35,6 +45,7 @@ import numpy as np
 from quadlab.trajopt.basis import control_point_matrix
 from quadlab.trajopt.errors import SolverError, TrajoptError
 from quadlab.trajopt.limits import GRAVITY
+from quadlab.trajopt.spatiotemporal._lbfgs_kernel import evaluate, minimise, time_unmap
 from quadlab.trajopt.spatiotemporal._penalty_kernel import corridor_penalty
 from quadlab.trajopt.spatiotemporal.minco import DEGREE, MincoFactor, MincoSystem
 from quadlab.trajopt.spatiotemporal.problem import CorridorProblem
@@ -80,12 +91,33 @@ class _StallStop:
 
 FTOL = 1e-9
 """L-BFGS-B's relative reduction of the objective (s) at which a weight's round stops."""
+MEMORY = 20
+"""L-BFGS-B's correction pairs (64 took 15-60 % fewer iterations on the lab's maps but as
+long or longer: scipy's cost per iteration grows with it)."""
+COMPILED_MEMORY = 40
+"""The compiled L-BFGS's correction pairs (40: 15-40 % fewer iterations than 20 on the lab's
+maps at the same durations)."""
+GTOL = 1e-9
+"""The compiled L-BFGS also stops when the gradient's norm is below this times max(1, |x|)."""
+STATUS = (
+    "converged (the objective stalled)",
+    "converged (gradient)",
+    "stopped at the iteration cap",
+    "the line search failed",
+)
+"""What ``_lbfgs_kernel.minimise``'s status says."""
+METHODS = ("lbfgsb", "compiled")
+"""``solve_corridor``'s methods: scipy's L-BFGS-B (the default) or the compiled L-BFGS."""
 SUBDIVISIONS = 2
 """Each piece's constraints hold on the Bernstein coefficients of this many equal halves
 (tighter hulls than the whole piece's: 5-12 % shorter trajectories on the lab's maps)."""
 SMOOTH_MAX = 4
-MU = 0.0
 """The p of the p-norm that bounds a piece's largest |jerk|^2 and |a|^2 from above."""
+MU = 0.0
+"""The penalty's shape (``_penalty_kernel._phi``): 0, the cubic max(v, 0)^3. The smoothed
+exact penalty (mu > 0) at one fixed weight stalled L-BFGS's line search on the lab's maps
+(an abnormal stop after 2-400 iterations, 0.3-4 s longer flights at mu = 1e-2 and 1e-3,
+weights 1e1-1e3); the cubic's continuation converges."""
 
 
 def _points(k: int) -> np.ndarray:
@@ -180,6 +212,7 @@ def solve_corridor(
     joins: np.ndarray | None = None,
     durations: np.ndarray | None = None,
     max_iterations: int = 6000,
+    method: str = "lbfgsb",
 ) -> CorridorSolution:
     """Solve ``problem`` (see the module's docstring).
 
@@ -189,29 +222,79 @@ def solve_corridor(
             for the overlaps' centres.
         durations: (S,) durations to start from (e.g. a previous solution's), s, or None
             for 1.5x trapezoidal times.
-        max_iterations: L-BFGS-B iterations per penalty weight (over its restarts); a
+        max_iterations: iterations per penalty weight (L-BFGS-B's over its restarts); a
             weight's round also ends after STALL_ITERATIONS that gained less than
             STALL_GAIN, so only maps still gaining reach the cap. The cap bounds the
             time; only maze_2022_3 (19 pieces, 8 of them in nearly equal boxes along one
-            diagonal) reaches it, still gaining about 10 ms of flight per 100 iterations
-            at 4000: 2.918 s at 4000 in about 1 s, 2.800-2.854 s at 5000-7000, 2.80-2.90 s
-            up to 12000 (the flight-ready loop's first rounds, report set). Maps of up to
-            9 pieces (the 50 generated mazes, the lab legs) stop before 2000. Where the
-            stall stop ends the rounds, a rounding change moves L-BFGS-B's path and the
-            result by up to 1.5 % (maze_2022_3: 2.916 s with numpy's small products in
-            the kernel, 2.962 s with its loops, at 2000).
+            diagonal) reaches it with ``lbfgsb``, still gaining about 10 ms of flight per
+            100 iterations at 4000: 2.918 s at 4000 in about 1 s, 2.800-2.854 s at
+            5000-7000, 2.80-2.90 s up to 12000 (the flight-ready loop's first rounds,
+            report set). Maps of up to 9 pieces (the 50 generated mazes, the lab legs)
+            stop before 2000. Where the stall stop ends the rounds, a rounding change
+            moves the optimiser's path and the result by up to 1.5 % (maze_2022_3: 2.916 s
+            with numpy's small products in the kernel, 2.962 s with its loops, at 2000).
+        method: one of METHODS (see the module's docstring).
 
     Raises:
-        SolverError: L-BFGS-B failed, or the result breaks a constraint (which one, where).
+        SolverError: the optimiser failed or diverged, a duration left its bound, or the
+            result breaks a constraint (which one, where).
+        TrajoptError: an unknown method.
     """
-    from scipy.optimize import minimize
-
     t0 = time.perf_counter()
     p = problem
     S = p.pieces
+    constants = _kernel_constants(p)
+    q0, T0 = _initial(p, joins, durations)
+    if method == "lbfgsb":
+        T, c, f, iterations, converged, message = _scipy_lbfgsb(
+            p, q0, T0, constants, max_iterations
+        )
+    elif method == "compiled":
+        T, c, f, iterations, converged, message = _compiled_lbfgs(
+            p, q0, T0, constants, max_iterations
+        )
+    else:
+        raise TrajoptError(f"unknown corridor method {method!r} (expected one of {METHODS})")
+    c = c.reshape(S, DEGREE + 1, 3)
+    traj, budget = _dilated(p, T, c, constants, 1.0)
+    check = check_solution(p, traj, budget)
+    dilation = 1.0
+    if check:
+        dilation = _least_dilation(p, T, c, constants, MAX_DILATION)
+        if dilation is None:
+            raise SolverError(
+                f"the corridor problem did not converge to a feasible trajectory: {check}"
+            )
+        traj, budget = _dilated(p, T, c, constants, dilation)
+    jb, ab = _bounds(traj)
+    if dilation > 1.0:
+        message += f"; slowed uniformly by {(dilation - 1) * 100:.2f} % into the limits ({check})"
+    return CorridorSolution(
+        traj,
+        T * dilation,
+        budget,
+        jb,
+        ab,
+        float(f),
+        iterations,
+        time.perf_counter() - t0,
+        converged,
+        message,
+        dilation,
+    )
+
+
+def _scipy_lbfgsb(
+    p: CorridorProblem, q0: np.ndarray, T0: np.ndarray, constants: tuple, max_iterations: int
+) -> tuple[np.ndarray, np.ndarray, float, int, bool, str]:
+    """(T, c (8S, 3), objective, iterations, converged, message): scipy's L-BFGS-B with the
+    joins bounded by the boxes' overlaps and T = e^tau bounded by the problem's bounds,
+    restarted while it gains and stopped by ``_StallStop``, weight by weight."""
+    from scipy.optimize import minimize
+
+    S = p.pieces
     nq = 3 * (S - 1)
     minco = MincoSystem(S)
-    constants = _kernel_constants(p)
 
     def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, MincoFactor]:
         q = x[:nq].reshape(S - 1, 3, order="F")
@@ -219,7 +302,6 @@ def solve_corridor(
         factor = minco.factor(T)
         return T, minco.coefficients(T, p.start, q, p.goal, factor), factor
 
-    q0, T0 = _initial(p, joins, durations)
     x = np.concatenate([q0.ravel(order="F"), np.log(T0)])
     lo, hi = p.overlaps
     bounds = [(a, b) for a, b in zip(lo.ravel(order="F"), hi.ravel(order="F"), strict=True)]
@@ -247,7 +329,7 @@ def solve_corridor(
                 method="L-BFGS-B",
                 bounds=bounds,
                 callback=_StallStop(),
-                options={"maxiter": left, "maxcor": 20, "ftol": FTOL, "gtol": 1e-7},
+                options={"maxiter": left, "maxcor": MEMORY, "ftol": FTOL, "gtol": 1e-7},
             )
             if not np.all(np.isfinite(res.x)):
                 raise SolverError(f"the corridor problem diverged (L-BFGS-B: {res.message})")
@@ -260,34 +342,40 @@ def solve_corridor(
                 break
             previous = float(res.fun)
     T, c, _ = unpack(x)
-    c = c.reshape(S, DEGREE + 1, 3)
-    traj, budget = _dilated(p, T, c, constants, 1.0)
-    check = check_solution(p, traj, budget)
-    dilation = 1.0
-    if check:
-        dilation = _least_dilation(p, T, c, constants, MAX_DILATION)
-        if dilation is None:
-            raise SolverError(
-                f"the corridor problem did not converge to a feasible trajectory: {check}"
-            )
-        traj, budget = _dilated(p, T, c, constants, dilation)
-    jb, ab = _bounds(traj)
-    message = str(res.message)
-    if dilation > 1.0:
-        message += f"; slowed uniformly by {(dilation - 1) * 100:.2f} % into the limits ({check})"
-    return CorridorSolution(
-        traj,
-        T * dilation,
-        budget,
-        jb,
-        ab,
-        float(res.fun),
-        iterations,
-        time.perf_counter() - t0,
-        bool(res.success),
-        message,
-        dilation,
-    )
+    return T, c, float(res.fun), iterations, bool(res.success), str(res.message)
+
+
+def _compiled_lbfgs(
+    p: CorridorProblem, q0: np.ndarray, T0: np.ndarray, constants: tuple, max_iterations: int
+) -> tuple[np.ndarray, np.ndarray, float, int, bool, str]:
+    """(T, c (8S, 3), objective, iterations, converged, message): the compiled L-BFGS
+    (``_lbfgs_kernel``) in unbounded variables, stopped by STALL_ITERATIONS / STALL_GAIN,
+    weight by weight."""
+    S = p.pieces
+    mi, mk = MincoSystem(S).kernel_arrays()
+    start = np.ascontiguousarray(p.start, dtype=float)
+    goal = np.ascontiguousarray(p.goal, dtype=float)
+    tmin = np.ascontiguousarray(p.duration_bounds[0], dtype=float)
+    tau0 = [time_unmap(max(float(t - m), 1e-6)) for t, m in zip(T0, tmin, strict=True)]
+    x = np.concatenate([q0.ravel(order="F"), tau0])
+    iterations = 0
+    status = 2
+    for weight in WEIGHTS:
+        x, f, its, _, status = minimise(
+            x, S, start, goal, tmin, mi, mk, constants, weight, MU, COMPILED_MEMORY,
+            max_iterations, STALL_ITERATIONS, STALL_GAIN, GTOL,
+        )  # fmt: skip
+        iterations += int(its)
+        if not np.all(np.isfinite(x)) or not np.isfinite(f):
+            raise SolverError("the corridor problem diverged (L-BFGS: not finite)")
+    f, _, c, T = evaluate(x, S, start, goal, tmin, mi, mk, constants, WEIGHTS[-1], MU)
+    if np.any(T > p.duration_bounds[1]):
+        i = int(np.argmax(T - p.duration_bounds[1]))
+        raise SolverError(
+            f"the corridor problem did not converge to a feasible trajectory: piece {i} "
+            f"takes {T[i]:.3g} s, beyond its {p.duration_bounds[1][i]:.3g} s bound"
+        )
+    return T, c, float(f), iterations, status in (0, 1), STATUS[status]
 
 
 MAX_DILATION = 1.2

@@ -71,6 +71,24 @@ class MincoSystem:
             (2 * self._lower + self._upper + 1, 8 * S),
         )
 
+    def kernel_arrays(self) -> tuple[tuple, tuple]:
+        """(integer arrays and band widths, float arrays) of M(T)'s entries, in the order
+        ``_lbfgs_kernel.evaluate`` takes them (mi, mk)."""
+        i64 = np.int64
+        mi = (
+            self._power_int,
+            self._piece.astype(i64),
+            self._band_flat.astype(i64),
+            self._join_rows.astype(i64),
+            self._var_rows.astype(i64),
+            self._var_cols.astype(i64),
+            self._var_dpower,
+            self._var_piece.astype(i64),
+            self._lower,
+            self._upper,
+        )
+        return mi, (np.ascontiguousarray(self._coef), np.ascontiguousarray(self._var_dcoef))
+
     def _values(self, T: np.ndarray) -> np.ndarray:
         Tp = np.concatenate([[1.0], T])[self._piece + 1]
         return self._coef * Tp**self._power
