@@ -4,8 +4,9 @@ what the Python glue around the firmware costs per tick.
 
 The per-tick split times, over the same number of ticks: the firmware's own calls alone
 (controller, power distribution and cap on fixed structs: the C floor plus SWIG's call
-overhead), the state conversion into the firmware's structs (``set_state``), and the
-compiled plant step; the rest of a tick (reference bookkeeping, the high-level commander
+overhead) and the state conversion into the firmware's structs (``set_state``), both on the
+ticks the controller computes on (Mellinger: every other one, ``FirmwareController.idle_at``),
+and the compiled plant step on every tick; the rest of a tick (reference bookkeeping, the high-level commander
 every 10 ticks, logging) is what remains of the measured flight. Medians of --repeats.
 
     python -m quadlab.experiments.benchmarks.bench_firmware [--repeats N]
@@ -70,14 +71,18 @@ def main(argv: list[str] | None = None) -> None:
     m, c, sp, se, st = fc._m, fc.control, fc.setpoint, fc.sensors, fc.state
     unc, pwm = fw.motors_thrust_uncapped_t(), fw.motors_thrust_pwm_t()
 
+    # a loop calls the controller on the ticks it computes on only (FirmwareController.idle_at:
+    # Mellinger's even ticks), so the split counts those calls over the same ticks
+    busy = [k for k in range(ticks) if not fc.idle_at(k)]
+
     def firmware_only():
-        for k in range(ticks):
+        for k in busy:
             fw.controllerMellinger(m, c, sp, se, st, k)
             fw.powerDistribution(c, unc)
             fw.powerDistributionCap(unc, pwm)
 
     def conversion():
-        for _ in range(ticks):
+        for _ in busy:
             fc.set_state(s)
 
     p = CRAZYFLIE.vector()
