@@ -112,8 +112,9 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             time_limit=c.time_limit,
         )
         vehicle = c.vehicle or CRAZYFLIE
-        # thrust against the flown drone's rotors (the direct loop compare flies)
-        ceiling = vehicle.max_acceleration / AGGRESSIVE_LIMITS.max_thrust_accel
+        # thrust as a share of the flown drone's rotors (the direct loop compare flies):
+        # the ratio against AGGRESSIVE_LIMITS' 19.17 m/s^2 over how much stronger it is
+        stronger = vehicle.max_acceleration / AGGRESSIVE_LIMITS.max_thrust_accel
         thrust_accel = AGGRESSIVE_LIMITS.thrust_fraction * vehicle.max_acceleration
         # contact at the combination's own margin: a row's verdict follows its margin
         log = simulate(res.trajectory, world, robot_radius=c.margin, vehicle=vehicle)
@@ -131,7 +132,7 @@ def run_combination(c: Combination, keep: dict[str, Any] | None = None) -> dict[
             rms_tracking_error=s["rms_tracking_error"],
             sim_wall_time=s["sim_wall_time"],
             peak_thrust_ratio=check_limits(res.trajectory, AGGRESSIVE_LIMITS).peak_thrust_ratio
-            / ceiling,
+            / stronger,
             duration=res.trajectory.duration,
             path_length=res.plan.length,
         )

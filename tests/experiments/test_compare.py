@@ -172,3 +172,18 @@ def test_export_of_the_flight_ready_trajectory_records_its_certificate(tmp_path)
     )
     doc2 = json.loads((again / "export.json").read_text())
     assert doc2["certificate"] == cert and doc2["record"]["source_file"].endswith("crazyflie.csv")
+
+
+def test_a_combination_flies_the_vehicle_it_names():
+    """compare --vehicle: the row flies that drone and states its thrust as a share of that
+    drone's rotors (a weaker one uses more of its own for the same trajectory)."""
+    from quadlab.control import CRAZYFLIE
+    from quadlab.control.calibration import VehicleFile
+
+    weak = VehicleFile(mass=0.027, thrust_cubic=(0.02155, 0.02214, -0.00909, 0.00230))
+    veh = weak.params(3.9)
+    base = run_combination(Combination("lab_maze_1", "astar", "constant-velocity"))
+    row = run_combination(Combination("lab_maze_1", "astar", "constant-velocity", vehicle=veh))
+    assert row["success"] and base["success"]
+    weaker = CRAZYFLIE.max_acceleration / veh.max_acceleration  # 19.17 / 15.7 m/s^2
+    assert row["peak_thrust_ratio"] == pytest.approx(base["peak_thrust_ratio"] * weaker, rel=1e-9)
