@@ -212,7 +212,7 @@ def flight_ready_trajectory(
     refinements: int = 2,
     processes: int = 2,
     vehicle: VehicleParams | None = None,
-    optimiser: str = "lbfgsb",
+    optimiser: str | None = None,
     **plan_options: object,
 ) -> FlightReady:
     """Optimise, certify and tighten until flight-ready (see the module's docstring).
@@ -234,7 +234,8 @@ def flight_ready_trajectory(
         vehicle: the drone the scenarios fly and the limits' ceiling is taken of (default
             the Crazyflie, ``CRAZYFLIE``; a calibrated one from
             ``control.calibration.vehicle_params``).
-        optimiser: the corridor solve's method (``lbfgs_backend.METHODS``).
+        optimiser: the corridor solve's method (``lbfgs_backend.METHODS``; default its
+            ``DEFAULT_METHOD``).
 
     Raises:
         NotFlightReadyError: still failing after ``rounds`` (the worst scenario named), or

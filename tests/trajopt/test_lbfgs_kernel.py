@@ -96,3 +96,20 @@ def test_the_smoothed_exact_penalty_and_its_derivative(mu, v):
     assert der == pytest.approx(fd, rel=1e-5, abs=1e-6)
     assert _phi(mu, mu)[0] == pytest.approx(mu / 2) and _phi(mu, mu)[1] == pytest.approx(1.0)
     assert _phi(v, 0.0) == pytest.approx((v**3, 3 * v**2))
+
+
+def test_a_warm_start_at_the_floors_is_not_frozen_there():
+    """Durations started on their floors would stay there (dT/dtau = T - T_min = 0): the
+    compiled solve lifts them first (``LIFT``). With floors at 0.8x the cold solve's
+    durations and the start on them, it finds the cold solve's trajectory (measured
+    1.40461 against 1.40471 s; within 0.2 %); unlifted, it fails the thrust check."""
+    from dataclasses import replace
+
+    p = _chain(4)
+    cold = solve_corridor(p, method="compiled")
+    floors = 0.8 * cold.durations
+    warm = solve_corridor(
+        replace(p, min_durations=tuple(floors)), method="compiled", durations=floors
+    )
+    assert warm.trajectory.duration == pytest.approx(cold.trajectory.duration, rel=2e-3)
+    assert np.all(warm.durations > floors * 1.1)

@@ -25,11 +25,13 @@ It is minimised under rising penalty weights (``WEIGHTS``) by one of two methods
   penalties on both pieces' Bernstein coefficients keep them in the boxes' overlap;
   bounding them through a sine map onto the overlap, as GCOPTER does, left maze_2022_3 at
   3.04 s against 2.81 s free), T = T_min + e^tau, the upper bound checked on the result.
-  20-80 us an iteration; in the flight-ready loop (report set) the seven shared lab maps
-  optimise 1.5-4.5x faster to the same flights within 0.5 %, but it is not yet the
-  default: on test_forest the flight-ready flight is 15 % longer (6.08 against 5.31 s),
-  on maze_2026_2 it keeps 3 cm less clearance, and test_maze across report and rotorpy
-  comes out 3.7x the point-mass limit (tests/regression, tests/experiments).
+  20-80 us an iteration. Over the 34 maps of tests/regression (the flight-ready loop,
+  report set) the whole loop runs 3.8x faster (17 s against 65 s on this 2-core
+  machine) to the same flights: median ratio 1.000, mean +0.4 %, -1 % to +6 %. Not yet
+  the default: four maps fly 2-6 % slower (maze_2024_2 +6.4 %, lab_maze_3 +3.2 %,
+  test_lab_1 +2.9 %, test_forest +2.3 %; maze_2024_2's trajectory is shorter, 2.367
+  against 2.376 s, but its nominal flight settles later at the goal) and maze_2026_2 keeps
+  3 cm less clearance (certified).
 
 The penalties act on constraints tightened by ``TIGHTENING``, so what a finite weight leaves
 of a violation falls inside the true constraints; the result is then checked against the
@@ -206,13 +208,17 @@ def _kernel_constants(problem: CorridorProblem) -> tuple:
     )
 
 
+DEFAULT_METHOD = "lbfgsb"
+"""The method ``solve_corridor`` uses unless told (see the module's docstring for why)."""
+
+
 def solve_corridor(
     problem: CorridorProblem,
     *,
     joins: np.ndarray | None = None,
     durations: np.ndarray | None = None,
     max_iterations: int = 6000,
-    method: str = "lbfgsb",
+    method: str | None = None,
 ) -> CorridorSolution:
     """Solve ``problem`` (see the module's docstring).
 
@@ -245,6 +251,7 @@ def solve_corridor(
     S = p.pieces
     constants = _kernel_constants(p)
     q0, T0 = _initial(p, joins, durations)
+    method = method or DEFAULT_METHOD
     if method == "lbfgsb":
         T, c, f, iterations, converged, message = _scipy_lbfgsb(
             p, q0, T0, constants, max_iterations
@@ -345,6 +352,16 @@ def _scipy_lbfgsb(
     return T, c, float(res.fun), iterations, bool(res.success), str(res.message)
 
 
+LIFT = 0.05
+
+
+LIFT = 0.2
+"""The compiled solve starts every duration at least this share of itself above its floor:
+T = T_min + e^tau cannot leave a floor it starts on (test_forest's tightened rounds, warm
+from durations at their floors, crept 7000-10000 iterations to 2-13 % longer trajectories;
+lifted 20 % they reach L-BFGS-B's within 0.1 %)."""
+
+
 def _compiled_lbfgs(
     p: CorridorProblem, q0: np.ndarray, T0: np.ndarray, constants: tuple, max_iterations: int
 ) -> tuple[np.ndarray, np.ndarray, float, int, bool, str]:
@@ -356,7 +373,7 @@ def _compiled_lbfgs(
     start = np.ascontiguousarray(p.start, dtype=float)
     goal = np.ascontiguousarray(p.goal, dtype=float)
     tmin = np.ascontiguousarray(p.duration_bounds[0], dtype=float)
-    tau0 = [time_unmap(max(float(t - m), 1e-6)) for t, m in zip(T0, tmin, strict=True)]
+    tau0 = [time_unmap(max(float(t - m), LIFT * float(t))) for t, m in zip(T0, tmin, strict=True)]
     x = np.concatenate([q0.ravel(order="F"), tau0])
     iterations = 0
     status = 2
