@@ -186,10 +186,7 @@ def vehicle_params(
     (``control.vehicle.load_vehicle``, ``battery`` replacing its own; no spreads). Every
     error names the file and the key."""
     p = Path(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ControlError(f"{p}: cannot read the vehicle file ({exc})") from None
+    doc = _read_json(p)
     if isinstance(doc, dict) and ("thrust_cubic" in doc or doc.get("format") == FORMAT):
         veh = vehicle_from_dict(doc, str(p))
         try:
@@ -208,8 +205,12 @@ def vehicle_params(
 def read_vehicle(path: str | Path) -> VehicleFile:
     """A vehicle file (``vehicle_from_dict``), naming the file in every error."""
     p = Path(path)
+    return vehicle_from_dict(_read_json(p), str(p))
+
+
+def _read_json(p: Path) -> Any:
+    """The JSON document of the vehicle file ``p`` (ControlError naming it if unreadable)."""
     try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
+        return json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ControlError(f"{p}: cannot read the vehicle file ({exc})") from None
-    return vehicle_from_dict(doc, str(p))

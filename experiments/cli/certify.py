@@ -53,6 +53,7 @@ def _certify(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from quadlab.control.scenarios import ScenarioSpec, certify, parse_setups
+    from quadlab.control.vehicle import CRAZYFLIE
     from quadlab.maps import load_world
 
     if args.jobs < 1:
@@ -75,8 +76,7 @@ def _certify(args: argparse.Namespace) -> int:
     named = parse_setups(args.trackable_by) if args.trackable_by is not None else ()
     if named:  # ('none' optimises uncertified and leaves the set as it is)
         spec = replace(spec, setups=named)
-    kw = {} if vehicle is None else {"model": vehicle}
-    cert = certify(traj, world, spec, args.margin, processes=args.jobs, **kw)
+    cert = certify(traj, world, spec, args.margin, model=vehicle or CRAZYFLIE, processes=args.jobs)
     doc = {
         **cert.as_dict(),
         "setups": list(spec.setups),

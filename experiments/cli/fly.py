@@ -103,6 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _fly(args: argparse.Namespace) -> int:
     from quadlab.control.loops import fly
+    from quadlab.control.vehicle import CRAZYFLIE
     from quadlab.experiments.pipeline import loop_limits
     from quadlab.maps import load_world
     from quadlab.trajopt.phase_plane import phase_plane_bound
@@ -129,8 +130,7 @@ def _fly(args: argparse.Namespace) -> int:
             "trajectory_keeps_margin": res.check.ok,
         }
         bound = res.summary().get("time_optimal_bound")  # the smooth kinds only
-    kw = {} if vehicle is None else {"vehicle": vehicle}
-    log = fly(traj, world, setup, robot_radius=args.robot_radius, **kw)
+    log = fly(traj, world, setup, vehicle=vehicle or CRAZYFLIE, robot_radius=args.robot_radius)
     out = {
         **log.summary(),
         **out,
