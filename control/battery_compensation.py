@@ -1,17 +1,32 @@
-"""The Crazyflie firmware's battery compensation (``motors.c``,
-``motorsCompensateBatteryVoltage``, enabled by CONFIG_ENABLE_THRUST_BAT_COMPENSATED), in
-numpy: what thrust a drone makes of the firmware's thrust commands on a given battery.
+"""The Crazyflie firmware's motor stage in numpy: what thrust a drone makes of the power
+distribution's commands on a given battery (firmware 2a18fc2 / 2025.12.1,
+``stabilizer.c`` ``controlMotors``: ``powerDistribution``, ``batteryCompensation``, then
+``powerDistributionCap``).
 
-The power distribution's output is a thrust per motor in N (0..THRUST_MAX). The firmware
-turns it into the motor voltage its own cubic (FIRMWARE_CUBIC, the 2.1+ propellers'
-``VMOTOR2THRUST0..3`` of ``platform_defaults_cf2.h``) says gives that thrust, and that
-into the duty cycle voltage / vbat (at most full duty). A command below THRUST_MIN gives
-zero duty. The drone then makes the thrust its *own* curve gives at that voltage: the
-firmware's, if it knows its drone, or a calibrated one (``control.calibration``).
+1. The power distribution's output is a thrust per motor, in counts of THRUST_MAX / 65535
+   (here in N). It is *not* capped: a controller whose collective thrust is unbounded
+   (Mellinger, Lee) may ask more than THRUST_MAX of a motor.
+2. The battery compensation (``motors.c``, ``motorsCompensateBatteryVoltage``, enabled by
+   CONFIG_ENABLE_THRUST_BAT_COMPENSATED) turns each into the motor voltage its own cubic
+   (FIRMWARE_CUBIC, the 2.1+ propellers' ``VMOTOR2THRUST0..3`` of
+   ``platform_defaults_cf2.h``) says gives that thrust (Cardano's formula, as the firmware
+   does; zero below THRUST_MIN), and that into the duty cycle voltage / vbat, still
+   uncapped.
+3. The cap (``powerDistributionCap``): when a motor's duty is above full, every motor's duty
+   is lowered by that excess (attitude before thrust); none goes below zero (idle thrust is
+   0 without arming).
 
-So the most a compensated drone can make is its curve at min(V_AT_THRUST_MAX, vbat):
-above V_AT_THRUST_MAX (3.08 V) the battery does not matter, below it the battery caps the
-voltage.
+The drone then makes the thrust its *own* curve gives at vbat x duty: the firmware's, if
+it knows its drone, or a calibrated one (``control.calibration``).
+
+So the most one motor can make is its curve at the battery's voltage (full duty). A full
+*collective* command (65535 per motor, what PID's position loop and an attitude setpoint
+are capped at) gives the curve at min(V_AT_THRUST_MAX, vbat): above V_AT_THRUST_MAX
+(3.08 V) the battery does not matter for those. The logged NanoBench flights confirm both:
+their PID's logged ``cmd_thrust`` through steps 2-3 gives the logged duty within 3 %, and
+their Mellinger drives the motors at up to 3.65 V, above the 3.08 V a capped command gives.
+The firmware low-passes its battery reading (``supplyVoltage``, 0.01 per 1 kHz tick);
+here ``vbat`` is that filtered voltage.
 """
 
 from __future__ import annotations
@@ -24,7 +39,7 @@ FIRMWARE_CUBIC = (-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930)
 THRUST_MIN = 0.012817578393224994
 """N per motor: below this the compensation gives zero duty (``THRUST_MIN``)."""
 THRUST_MAX = 0.12
-"""N per motor: the power distribution's full command (``THRUST_MAX``, 65535)."""
+"""N per motor: a full (65535) power-distribution command (``THRUST_MAX``)."""
 FULL_BATTERY = 4.2
 """V: a charged LiPo cell."""
 NOMINAL_BATTERY = 3.7
@@ -32,31 +47,73 @@ NOMINAL_BATTERY = 3.7
 assumes unless told (``--battery``)."""
 EMPTY_BATTERY = 3.0
 """V: a discharged LiPo cell."""
-_V = np.linspace(0.0, 5.0, 5001)
-_F = np.polynomial.polynomial.polyval(_V, FIRMWARE_CUBIC)
-V_AT_THRUST_MAX = float(np.interp(THRUST_MAX, _F, _V))
+MIN_SUPPLY = 2.0
+"""V: below this the compensation stops the motors (a damaged battery)."""
+
+
+def firmware_voltage(thrust: np.ndarray) -> np.ndarray:
+    """V: the motor voltage at which the firmware's cubic gives ``thrust`` (N per motor, any
+    shape), Cardano's formula as ``motorsCompensateBatteryVoltage`` computes it (the cubic
+    rises for every v, so the inverse is unique); 0 below THRUST_MIN."""
+    c0, c1, c2, c3 = FIRMWARE_CUBIC
+    t = np.asarray(thrust, dtype=float)
+    p = -c2 / (3.0 * c3)
+    r = c1 / (3.0 * c3)
+    q = p**3 + (c2 * c1 - 3.0 * c3 * (c0 - t)) / (6.0 * c3 * c3)
+    qrp = np.sqrt(q * q + (r - p * p) ** 3)
+    v = np.cbrt(q + qrp) + np.cbrt(q - qrp) + p
+    return np.where(t < THRUST_MIN, 0.0, v)
+
+
+V_AT_THRUST_MAX = float(firmware_voltage(THRUST_MAX))
 """V: the motor voltage the firmware's cubic gives THRUST_MAX at (3.08 V)."""
 
 
-def motor_voltage(command: np.ndarray, vbat: float) -> np.ndarray:
-    """V the compensation drives each motor at for ``command`` (N per motor, any shape) on a
-    battery at ``vbat`` V: the firmware cubic's inverse, at most vbat; 0 below THRUST_MIN."""
-    c = np.minimum(np.asarray(command, dtype=float), THRUST_MAX)
-    v = np.minimum(np.interp(c, _F, _V), vbat)
-    return np.where(c < THRUST_MIN, 0.0, v)
+def firmware_duty(command: np.ndarray, vbat: float, full: float = 1.0) -> np.ndarray:
+    """Duty cycles (..., 4) in [0, ``full``] the firmware drives the motors at for the power
+    distribution's uncapped ``command`` (..., 4), N per motor, on a battery at ``vbat`` V:
+    the compensation, then the cap (module docstring, steps 2-3). ``full`` < 1 models motors
+    that reach their full speed before full duty (``VehicleParams.firmware_thrust``)."""
+    if vbat < MIN_SUPPLY:
+        return np.zeros(np.shape(command))
+    return cap_duty(firmware_voltage(command) / vbat, full)
+
+
+def cap_duty(duty: np.ndarray, full: float = 1.0) -> np.ndarray:
+    """The firmware's cap (``powerDistributionCap``) of compensated duty cycles (..., 4),
+    1 = full duty: when one is above ``full``, all are lowered by its excess; none below
+    zero."""
+    d = np.asarray(duty, dtype=float)
+    excess = np.maximum(d.max(axis=-1, keepdims=True) - full, 0.0)
+    return np.maximum(d - excess, 0.0)
+
+
+def motor_voltage(command: np.ndarray, vbat: float, full: float = 1.0) -> np.ndarray:
+    """V (..., 4) each motor runs at for the uncapped ``command`` (..., 4), N per motor, on
+    a battery at ``vbat`` V: vbat x ``firmware_duty``."""
+    return vbat * firmware_duty(command, vbat, full)
 
 
 def compensated_thrust(
-    command: np.ndarray, vbat: float, cubic: tuple[float, ...] = FIRMWARE_CUBIC
+    command: np.ndarray,
+    vbat: float,
+    cubic: tuple[float, ...] = FIRMWARE_CUBIC,
+    full: float = 1.0,
 ) -> np.ndarray:
-    """N per motor a drone whose thrust is ``cubic`` (c0..c3, N in motor volts) makes of the
-    firmware's ``command`` (N per motor, any shape) on a battery at ``vbat`` V."""
-    v = motor_voltage(command, vbat)
+    """N per motor (..., 4) a drone whose thrust is ``cubic`` (c0..c3, N in motor volts)
+    makes of the power distribution's uncapped ``command`` (..., 4), N per motor, on a
+    battery at ``vbat`` V (``full``: the duty its motors reach full speed at)."""
+    v = motor_voltage(command, vbat, full)
     f = np.polynomial.polynomial.polyval(v, cubic)
     return np.where(v > 0.0, np.maximum(f, 0.0), 0.0)
 
 
-def compensated_ceiling(vbat: float, cubic: tuple[float, ...] = FIRMWARE_CUBIC) -> float:
-    """N per motor: the most a drone of ``cubic`` makes through the compensation at ``vbat``
-    V (its curve at min(V_AT_THRUST_MAX, vbat))."""
-    return float(np.polynomial.polynomial.polyval(min(V_AT_THRUST_MAX, vbat), cubic))
+def compensated_ceiling(
+    vbat: float, cubic: tuple[float, ...] = FIRMWARE_CUBIC, *, collective_capped: bool = True
+) -> float:
+    """N per motor: the most a drone of ``cubic`` makes on a battery at ``vbat`` V, all four
+    motors alike: with ``collective_capped`` (the controller's collective command is at most
+    65535 per motor: PID, an attitude setpoint) its curve at min(V_AT_THRUST_MAX, vbat);
+    otherwise (Mellinger, Lee) at full duty, its curve at vbat."""
+    v = min(V_AT_THRUST_MAX, vbat) if collective_capped else vbat
+    return float(np.polynomial.polynomial.polyval(v, cubic))

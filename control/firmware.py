@@ -16,17 +16,21 @@ Conventions handled here (checked on firmware 2a18fc2):
 - motors: firmware motor M1 is front right, M2 back right, M3 back left, M4 front left;
   quadlab's rotors 1..4 are front left, front right, back right, back left (ROTOR_MOTORS).
 
-Motor model (command to thrust, ``motor_thrust``): with battery compensation (enabled in
-this build) the power distribution's output is linear in thrust, 65535 = THRUST_MAX_PER_MOTOR
-= 0.12 N per motor (the firmware's THRUST_MAX, ``powerDistributionGetMaxThrust()`` = 0.48 N
-for four); the firmware turns it into a duty cycle that yields that thrust. The system-
-identified Crazyflie 2.x motor curve (IMRCLab crazyflie-system-id, as Crazyswarm2 uses it:
-thrust g = 1.71479058e-9 pwm^2 + 8.80284482e-5 pwm - 0.221, ``sysid_thrust``) gives 0.127 N
-at full duty, so the compensated command is reachable up to 0.12 N with a charged battery:
-the collective ceiling of a firmware loop is 0.48 N, 16.0 m/s^2 for the 30 g vehicle
-(``firmware_max_thrust_accel``), not the 19.17 m/s^2 of the rotor-speed model. The thrust then
-reaches the rotors through the vehicle's first-order motor lag (rotor speed
-sqrt(thrust / k_thrust)).
+Motor model (command to thrust): with battery compensation (enabled in this build and in
+the lab's firmware) the power distribution's output is linear in thrust, 65535 =
+THRUST_MAX_PER_MOTOR = 0.12 N per motor (the firmware's THRUST_MAX,
+``powerDistributionGetMaxThrust()`` = 0.48 N for four). ``FirmwareController.step``
+returns that output *uncapped*, as ``stabilizer.c`` hands it on: the battery compensation
+and then the cap at full duty follow (``control.battery_compensation``, the motor stage
+``VehicleParams.firmware_thrust``), so a controller whose collective thrust has no cap
+(Mellinger, Lee: UNCAPPED_COLLECTIVE) may drive the motors past 0.12 N up to full duty,
+as the logged NanoBench Mellinger flights do. PID's position loop and an offboard
+attitude setpoint stop the collective command at 65535 per motor: 0.48 N, 16.0 m/s^2 for
+the 30 g vehicle above 3.08 V (``firmware_max_thrust_accel``). The system-identified
+Crazyflie 2.x motor curve (IMRCLab crazyflie-system-id, as Crazyswarm2 uses it: thrust g
+= 1.71479058e-9 pwm^2 + 8.80284482e-5 pwm - 0.221, ``sysid_thrust``) gives 0.127 N at full
+duty. The thrust then reaches the rotors through the vehicle's first-order motor lag
+(rotor speed sqrt(thrust / k_thrust), at most the rotor model's full speed).
 
 Parameters: the Mellinger and Lee ``mass`` fields are set to the controlling vehicle's mass
 (0.030 kg; the firmware's default is 0.029), one source of truth with quadlab's controller.
@@ -53,6 +57,11 @@ from quadlab.control.vehicle import GRAVITY, VehicleParams
 
 FIRMWARE_CONTROLLERS = ("mellinger", "lee", "brescianini", "pid")
 """The firmware's controllers by name."""
+UNCAPPED_COLLECTIVE = ("mellinger", "lee")
+"""The firmware controllers whose collective thrust command has no cap (Mellinger's
+``massThrust * current_thrust``, Lee's ``thrustSi``): the motor stage alone limits them.
+PID's position loop constrains its thrust to 65535; Brescianini's to its coll_max (18 m/s^2
+at CF_MASS, about 65535 per motor), taken here as capped."""
 FIRMWARE_RATE = 1000.0
 """Hz: the firmware's stabilizer loop (``tick`` counts its periods)."""
 HL_COMMANDER_RATE = 100.0
@@ -96,11 +105,12 @@ def firmware_available() -> bool:
     return True
 
 
-def firmware_max_thrust_accel(vehicle: VehicleParams) -> float:
-    """Collective thrust per unit mass a firmware loop can command, m/s^2: what the drone
-    makes of a full command on its battery (``VehicleParams.firmware_max_thrust``; 0.48 N
+def firmware_max_thrust_accel(vehicle: VehicleParams, collective_capped: bool = True) -> float:
+    """Collective thrust per unit mass a firmware loop can command, m/s^2: the most the
+    drone makes through the firmware's motor stage on its battery
+    (``VehicleParams.firmware_ceiling``; with ``collective_capped``, a full command: 0.48 N
     for the default vehicle above 3.08 V) over its mass."""
-    return vehicle.firmware_max_thrust / vehicle.mass
+    return vehicle.firmware_ceiling(collective_capped) / vehicle.mass
 
 
 def motor_thrust(command: np.ndarray) -> np.ndarray:
@@ -147,8 +157,7 @@ class FirmwareController:
         self.sensors = fw.sensorData_t()
         self.control = fw.control_t()
         self._uncapped = fw.motors_thrust_uncapped_t()
-        self._pwm = fw.motors_thrust_pwm_t()
-        self._motors = self._pwm.motors
+        self._motors = self._uncapped.motors
         if name == "mellinger":
             self._m = fw.controllerMellinger_t()
             fw.controllerMellingerInit(self._m)
@@ -271,8 +280,11 @@ class FirmwareController:
 
     def step(self, tick: int) -> np.ndarray:
         """Run the controller at firmware tick ``tick`` and the power distribution; returns
-        the (4,) motor thrusts in N in quadlab's rotor order (the last finite command when
-        the controller's output is not finite, counted in ``nan_outputs``)."""
+        its (4,) uncapped commands, N per motor in quadlab's rotor order (the last finite
+        ones when the controller's output is not finite, counted in ``nan_outputs``). They
+        may exceed THRUST_MAX_PER_MOTOR or fall below zero: the motor stage
+        (``VehicleParams.firmware_thrust``) compensates and caps them, as the firmware does
+        after the power distribution (the module's docstring)."""
         fw, c = self._fw, self.control
         self._call(tick)
         if c.controlMode == fw.controlModeForceTorque:
@@ -283,7 +295,6 @@ class FirmwareController:
             self.nan_outputs += 1
             return self._last
         fw.powerDistribution(c, self._uncapped)
-        fw.powerDistributionCap(self._uncapped, self._pwm)
         mo, f = self._motors, _THRUST_PER_COUNT
         cmd = (mo.m1 * f, mo.m2 * f, mo.m3 * f, mo.m4 * f)
         self._last = np.array([cmd[i] for i in ROTOR_MOTORS])

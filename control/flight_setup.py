@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control.errors import ControlError
-from quadlab.control.firmware import FIRMWARE_CONTROLLERS, FIRMWARE_RATE
+from quadlab.control.firmware import FIRMWARE_CONTROLLERS, FIRMWARE_RATE, UNCAPPED_COLLECTIVE
 
 LOOPS = ("direct", "offboard", "onboard")
 """The lab's loops (``control.loops``' docstring says what each is)."""
@@ -90,6 +90,13 @@ class FlightSetup:
     def name(self) -> str:
         """``loop:controller``."""
         return f"{self.loop}:{self.controller}"
+
+    @property
+    def collective_capped(self) -> bool:
+        """Whether the firmware's collective thrust command stops at 65535 per motor in this
+        loop (an offboard attitude setpoint, onboard PID or Brescianini), rather than at
+        the motors' full duty (onboard Mellinger or Lee: ``firmware.UNCAPPED_COLLECTIVE``)."""
+        return not (self.loop == "onboard" and self.controller in UNCAPPED_COLLECTIVE)
 
     @property
     def uses_firmware(self) -> bool:

@@ -168,7 +168,6 @@ def _fly_firmware(
     initial_state.check()
     true_vehicle = vehicle.with_changes(mass=vehicle.mass * (1.0 + dist.mass_error))
     p = true_vehicle.vector(np.asarray(dist.thrust_scale, dtype=float))
-    mapped = true_vehicle.maps_firmware_thrust  # a calibrated drone, or a low battery
     winds = dist.wind_series(n, dt)
     noise = dist.noise_series(n)
     meas_delay = round(dist.latency * FIRMWARE_RATE)
@@ -228,9 +227,7 @@ def _fly_firmware(
                 fc.set_attitude(u1, rdes, wdes)
         if not idle:
             fc.set_state(meas)
-            f = fc.step(k)
-            if mapped:
-                f = true_vehicle.firmware_thrust(f)
+            f = true_vehicle.firmware_thrust(fc.step(k))  # the firmware's motor stage
         thrusts[k] = f
         if plant is None:
             s, code = K.plant_step(s, f, p, winds[k], dt, 1, RUNAWAY_SPEED)

@@ -8,9 +8,10 @@ started with, and the simulated state (or, with ``estimate_error``, the simulate
 plus the logged estimate's error against motion capture at that time). The plant starts
 from the logged position, velocity, attitude and body rates and is never reset to or
 blended with the log. With a calibrated vehicle (``calibration.VehicleFile``) the
-firmware's commands become this drone's thrust through the battery compensation at the
-logged battery voltage (``VehicleFile.rotor_thrust``); without one, through quadlab's
-default motor model (65535 = 0.12 N, as the firmware believes).
+firmware's commands become this drone's thrust through the firmware's motor stage
+(battery compensation, then the cap at full duty) at the logged battery voltage
+(``VehicleFile.rotor_thrust``); without one, through the same stage and the firmware's own
+curve (the drone the firmware believes: 65535 = 0.12 N while no motor is capped).
 
 ``ReplayResult.metrics`` compares the simulation with the real flight over the whole
 replay window (not a chosen piece of it): position RMSE and maximum, per axis, over the
@@ -26,6 +27,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import _kernels as K
+from quadlab.control.battery_compensation import compensated_thrust
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
 from quadlab.control.flightlogs.record import FlightRecord
@@ -180,7 +182,8 @@ def replay(
         if k == 0 or not fc.idle_at(tick):  # (idle: the controller's output is its last)
             fc.set_state(K.measured(states, k, 0, err[k]))
             cmd = fc.step(tick)
-            f = cmd if vehicle is None else vehicle.rotor_thrust(cmd, float(vb[k]))
+            vk = float(vb[k])
+            f = compensated_thrust(cmd, vk) if vehicle is None else vehicle.rotor_thrust(cmd, vk)
         thrusts[k] = f
         s, code = K.plant_step(s, f, p, wind, dt, 1, RUNAWAY_SPEED)
         states[k + 1] = s

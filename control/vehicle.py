@@ -16,11 +16,12 @@ from pathlib import Path
 
 import numpy as np
 from quadlab.control.battery_compensation import (
+    FIRMWARE_CUBIC,
     NOMINAL_BATTERY,
-    THRUST_MAX,
-    V_AT_THRUST_MAX,
+    THRUST_MIN,
     compensated_ceiling,
     compensated_thrust,
+    firmware_voltage,
 )
 from quadlab.control.errors import ControlError
 
@@ -109,26 +110,41 @@ class VehicleParams:
                 )
 
     def firmware_thrust(self, command: np.ndarray) -> np.ndarray:
-        """N per motor this drone makes of a firmware loop's thrust commands ``command`` (N
-        per motor, the power distribution's output, any shape) on its battery: through the
-        firmware's battery compensation and ``motor_cubic``; without a cubic the command
-        itself, capped at what the battery allows the firmware's curve."""
-        if self.motor_cubic is None:
-            return np.minimum(np.asarray(command, dtype=float), compensated_ceiling(self.battery))
-        return compensated_thrust(command, self.battery, self.motor_cubic)
+        """N per motor (..., 4) this drone makes of a firmware loop's *uncapped* power-
+        distribution commands ``command`` (..., 4), N per motor, on its battery: the
+        firmware's motor stage (battery compensation, then the cap at full duty:
+        ``control.battery_compensation``) and ``motor_cubic``.
 
-    @property
-    def maps_firmware_thrust(self) -> bool:
-        """Whether ``firmware_thrust`` differs from the command (a calibrated curve, or a
-        battery below the compensation's 3.08 V)."""
-        return self.motor_cubic is not None or self.battery < V_AT_THRUST_MAX
+        Without a cubic the drone is the firmware's: its thrust is the command while no
+        motor is capped and none is below THRUST_MIN, and its motors reach full speed (the
+        rotor model's ``max_thrust`` / 4, 0.144 N for the Crazyflie) at the duty where the
+        firmware's curve gives that, below full duty on a battery above 3.3 V: the cap
+        (attitude before thrust) applies there, as it does at full duty for the drone
+        whose curve was fitted up to its battery (``calibration.VehicleFile.params``)."""
+        c = np.asarray(command, dtype=float)
+        if self.motor_cubic is not None:
+            return compensated_thrust(c, self.battery, self.motor_cubic)
+        top = min(self.max_thrust / 4.0, compensated_ceiling(self.battery, collective_capped=False))
+        if c.size and c.min() >= THRUST_MIN and c.max() <= top:
+            return c  # (the compensation inverts the firmware's own curve exactly)
+        full = float(firmware_voltage(top)) / self.battery
+        return compensated_thrust(c, self.battery, full=full)
+
+    def firmware_ceiling(self, collective_capped: bool = True) -> float:
+        """N: the most collective thrust a firmware loop gets of this drone on its battery,
+        at most what its rotor model gives. ``collective_capped``: the loop's collective
+        command stops at 65535 per motor (PID's position loop, an offboard attitude
+        setpoint): 0.48 N for the Crazyflie above 3.08 V; otherwise (onboard Mellinger or
+        Lee, whose thrust has no cap) the motors at full duty, the curve at the battery."""
+        cubic = self.motor_cubic or FIRMWARE_CUBIC
+        per_motor = compensated_ceiling(self.battery, cubic, collective_capped=collective_capped)
+        return min(4.0 * per_motor, self.max_thrust)
 
     @property
     def firmware_max_thrust(self) -> float:
-        """N: the collective thrust of a full firmware command (0.48 N for the Crazyflie on
-        a battery above 3.08 V), at most what the rotor model gives."""
-        full = 4.0 * float(self.firmware_thrust(np.array(THRUST_MAX)))
-        return min(full, self.max_thrust)
+        """N: the collective thrust of a full firmware command, 65535 per motor (0.48 N for
+        the Crazyflie on a battery above 3.08 V; ``firmware_ceiling``)."""
+        return self.firmware_ceiling(collective_capped=True)
 
     @property
     def rotor_positions(self) -> np.ndarray:

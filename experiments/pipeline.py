@@ -42,9 +42,11 @@ def loop_limits(
     """``limits`` against the thrust ``vehicle`` (default the Crazyflie, ``CRAZYFLIE``) has
     in the loops that will fly: its rotors' full thrust (19.17 m/s^2 for the Crazyflie) in
     the direct loop, and in a firmware loop (``onboard:...``, ``offboard:...``) at most what
-    it makes of the firmware's full command on its battery (0.48 N, 16.0 m/s^2, for the
-    30 g Crazyflie; a calibrated drone's through its own curve:
-    ``VehicleParams.firmware_max_thrust``); the same thrust fraction is taken of that.
+    the firmware's motor stage gets of it on its battery (``VehicleParams.firmware_ceiling``):
+    where the collective command stops at 65535 per motor (offboard, onboard PID) a full
+    command, 0.48 N, 16.0 m/s^2 for the 30 g Crazyflie; under onboard Mellinger or Lee the
+    motors at full duty. The least of the loops' ceilings is taken, and the same thrust
+    fraction of it.
 
     Raises:
         NotFlightReadyError: that fraction of the ceiling cannot hold the vehicle's weight
@@ -58,14 +60,21 @@ def loop_limits(
     veh = vehicle or CRAZYFLIE
     ceiling = limits.max_thrust_accel if vehicle is None else veh.max_acceleration
     where, cure = "its rotors' full thrust", "a lighter drone, stronger motors or a fuller battery"
-    if any(FlightSetup.parse(n).uses_firmware for n in trackable_by):
-        fw = firmware_max_thrust_accel(veh)
+    for setup in dict.fromkeys(FlightSetup.parse(n) for n in trackable_by):
+        if not setup.uses_firmware:
+            continue
+        fw = firmware_max_thrust_accel(veh, setup.collective_capped)
         if fw < ceiling:
-            ceiling, where = fw, f"a full firmware command on {veh.battery:.2f} V"
-            cure = (
-                "the firmware's battery compensation caps its command at what its own curve "
-                "gives at 3.08 V, whatever the battery: a lighter drone or stronger motors"
-            )
+            ceiling = fw
+            if setup.collective_capped:
+                where = f"a full firmware command on {veh.battery:.2f} V ({setup.name})"
+                cure = (
+                    "the firmware's battery compensation gives a full command what its own "
+                    "curve gives at 3.08 V, whatever the battery: a lighter drone, stronger "
+                    "motors, or a loop whose thrust is not capped (onboard Mellinger or Lee)"
+                )
+            else:
+                where = f"full duty on {veh.battery:.2f} V ({setup.name})"
     if limits.thrust_fraction * ceiling <= GRAVITY:
         raise NotFlightReadyError(
             f"vehicle {veh.name} makes {ceiling:.2f} m/s^2 ({ceiling / GRAVITY:.2f} g) at "

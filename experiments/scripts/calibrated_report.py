@@ -1,7 +1,8 @@
 """Flight-ready for the drone the logs recorded? The flight-ready trajectory of each map for
 quadlab's default vehicle (today's figures) beside the one for a calibrated vehicle
 (``quadlab calibrate``'s file) at each end of its calibration's battery range, across the
-lab's loops (the default set) and across the direct loop alone.
+lab's loops (the default set), across the direct and onboard Mellinger loops (ONBOARD) and
+across the direct loop alone.
 
 For each map, vehicle, battery and set: the flight time, peak speed and peak collective
 thrust (N, and over the loop's ceiling) of the flight-ready trajectory, or why there is
@@ -31,6 +32,10 @@ from quadlab.experiments.results import strict_json
 from quadlab.maps import load_world
 from quadlab.maps.errors import QuadlabError
 from quadlab.trajopt.limits import GRAVITY
+
+ONBOARD = ("report", "onboard:mellinger")
+"""The direct loop and the lab's onboard loop alone: Mellinger's thrust is not capped at a
+full command (``control.firmware.UNCAPPED_COLLECTIVE``), so it gets the motors' full duty."""
 
 
 def _one(world_path: str, setups: tuple[str, ...], vehicle: Any, spreads: dict) -> dict:
@@ -80,7 +85,7 @@ def run(vehicle_file: str, maps: list[str]) -> dict[str, Any]:
     rows = []
     for m in maps:
         for label, veh, spreads in vehicles:
-            for setups in dict.fromkeys((default_setups(), ("report",))):
+            for setups in dict.fromkeys((default_setups(), ONBOARD, ("report",))):
                 rows.append({"vehicle": label, **_one(m, setups, veh, spreads)})
     return {
         "vehicle_file": vehicle_file,

@@ -244,6 +244,29 @@ def calibrated():
     return to_vehicle_file(fit_thrust(read_usable(train)[0]))
 
 
+def test_the_real_flights_show_where_the_firmware_caps_the_thrust(flight_log):
+    """The firmware's motor stage (``control.battery_compensation``) as the logged flights
+    show it. PID's position loop caps its collective command at 65535 per motor, which the
+    compensation turns into at most 3.08 V per motor on average (the cubic is convex, so
+    the mean voltage of four motors is at most the voltage of their mean thrust): no PID
+    flight's four motors average more, to the 10 Hz battery log's 0.04 V. Mellinger's
+    thrust has no cap before the compensation, so its motors go past it towards full duty
+    (take-off, a 0.9 m climb in under a second). Measured: PID at most 3.108 V; Mellinger
+    3.04-3.40 V, median 3.24 V."""
+    from quadlab.control.battery_compensation import V_AT_THRUST_MAX
+    from quadlab.control.flightlogs import read_usable
+
+    train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
+    peaks: dict[str, list[float]] = {"pid": [], "mellinger": []}
+    for rec in read_usable(train + test)[0]:
+        w = (rec.t >= rec.phase("takeoff").start) & (rec.t <= rec.phase("airborne").end)
+        volts = (rec.vbat[:, None] * rec.duty / 65535.0)[w].mean(axis=1)
+        peaks[rec.controller].append(float(np.nanmax(volts)))
+    assert len(peaks["pid"]) >= 20 and len(peaks["mellinger"]) >= 6
+    assert max(peaks["pid"]) <= V_AT_THRUST_MAX + 0.04, peaks["pid"]
+    assert np.median(peaks["mellinger"]) >= V_AT_THRUST_MAX + 0.1, peaks["mellinger"]
+
+
 def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
     firmware, flight_log, calibrated, tmp_path, capsys
 ):
@@ -251,9 +274,10 @@ def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
     starts from the logged state and is never reset (no step beyond 5 m/s x dt), covers
     the acceptance check's airborne window, and hangs below its setpoint as the real drone
     does (9-11 cm; the default vehicle's 0.12 N per command held it near 0). Measured,
-    with the controller warmed up on the logged take-off: 0.089 m RMS against Vicon (0.124 m
-    with the default vehicle), real/simulated tracking 0.266/0.285 m; bounds 0.11 m and 20 %
-    (the issue's 4 cm is not met)."""
+    with the controller warmed up on the logged take-off and the firmware's motor stage
+    (Mellinger's thrust uncapped up to full duty): 0.067 m RMS against Vicon (0.089 m when
+    the command was capped at 65535 before the compensation), real/simulated tracking
+    0.266/0.275 m; bounds 0.085 m and 20 % (the issue's 4 cm is not met)."""
     import importlib.util
 
     log = flight_log(NB + "mellinger_B9_trefoil_slow_rep2.csv.gz")
@@ -263,7 +287,7 @@ def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
     assert main([*args, "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["controller"] == "mellinger" and not doc["diverged"]
-    assert doc["position_rmse_m"] <= 0.11
+    assert doc["position_rmse_m"] <= 0.085
     assert doc["tracking_rms_sim_m"] == pytest.approx(doc["tracking_rms_real_m"], rel=0.2)
     # the acceptance check's own scoring of the CSV agrees
     spec = importlib.util.spec_from_file_location(

@@ -7,6 +7,10 @@ flight-ready must still fail for the same reason. A few rows are anchored to fig
 derived independently of the baseline: the empty room's duration between two closed forms
 along its line, and the course maps' planned lengths to the course's own expected path
 lengths.
+A flight-ready trajectory is a local optimum, and the floating-point path (the BLAS kernel
+numpy picks for the CPU) can move it: corridor_maze keeps 0.275 m with OpenBLAS's Haswell
+or Zen kernels, 0.285 m with its Sandybridge one and 0.300 m on the machine that first
+recorded it, so its row holds the lowest of these.
 Updating the baseline is a deliberate, reviewed change:
 ``python -m quadlab.experiments.regression --update tests/regression/baseline.json MAP...``.
 """
