@@ -23,8 +23,9 @@ So the most one motor can make is its curve at the battery's voltage (full duty)
 *collective* command (65535 per motor, what PID's position loop and an attitude setpoint
 are capped at) gives the curve at min(V_AT_THRUST_MAX, vbat): above V_AT_THRUST_MAX
 (3.08 V) the battery does not matter for those. The logged NanoBench flights confirm both:
-their PID's logged ``cmd_thrust`` through steps 2-3 gives the logged duty within 3 %, and
-their Mellinger drives the motors at up to 3.65 V, above the 3.08 V a capped command gives.
+their PID's logged ``cmd_thrust`` through steps 2-3 gives the logged mean duty within 3 %
+(median over a flight), no PID flight's four motors average more than 3.11 V, and their
+Mellinger's average 3.19-3.40 V on take-off (``tests/control/test_flightlogs.py``).
 The firmware low-passes its battery reading (``supplyVoltage``, 0.01 per 1 kHz tick);
 here ``vbat`` is that filtered voltage.
 """

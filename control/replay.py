@@ -114,18 +114,22 @@ def replay(
     estimate_error: bool = False,
     plant: VehicleParams = CRAZYFLIE,
     warm_up: bool = True,
+    duration: float | None = None,
 ) -> ReplayResult:
     """Replay ``rec`` (see the module's docstring).
 
     Args:
         rec: a FlightRecord with motion capture, setpoints and an airborne phase.
         controller: a firmware controller name; default the log's.
-        vehicle: a ``calibration.VehicleFile`` (its mass and thrust curve), or None for
-            quadlab's default vehicle and motor model.
+        vehicle: a ``calibration.VehicleFile`` (its mass, thrust curve and any refined
+            body parameters: ``VehicleFile.body``), or None for quadlab's default vehicle
+            and motor model.
         estimate_error: let the controller see the logged estimate's error.
-        plant: the rigid body's other parameters (inertia, arm, drag, motor lag).
+        plant: the rigid body's other parameters (inertia, arm, drag, motor lag); a
+            vehicle file's refined ones replace its.
         warm_up: first run the controller over the logged take-off (``_warm_up``), so its
             integrators start the window as the real one's did.
+        duration: s, replay only this much of the airborne phase (default all of it).
 
     Raises:
         FlightLogError: the log lacks what a replay needs (named), or names no controller.
@@ -142,11 +146,12 @@ def replay(
     air = rec.phase("airborne")
     if air is None:
         raise FlightLogError(f"{rec.source}: no airborne phase to replay")
-    body = plant if vehicle is None else plant.with_changes(mass=vehicle.mass)
+    body = plant if vehicle is None else vehicle.body(plant)
     p = body.vector(np.ones(4))
     fc = FirmwareController(name, body.with_changes(mass=FIRMWARE_MASS))
     dt = 1.0 / FIRMWARE_RATE
-    n = math.floor((air.end - air.start) * FIRMWARE_RATE)
+    span = air.end - air.start if duration is None else min(duration, air.end - air.start)
+    n = math.floor(span * FIRMWARE_RATE)
     t = air.start + np.arange(n + 1) * dt
     k0 = int(np.searchsorted(rec.t, air.start))
     s = np.zeros(17)

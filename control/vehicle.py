@@ -52,11 +52,13 @@ class VehicleParams:
         motor_cubic: the drone's steady thrust per motor, c0..c3 in N per motor volt
             (v = vbat x duty / 65535), as ``quadlab calibrate`` fits it; None (default): the
             drone is the one the firmware believes, so a firmware loop's thrust command
-            (``control.firmware``) is its thrust, up to the battery's ceiling.
-        battery: V of the battery the firmware loops fly on (3.7, NOMINAL_BATTERY): through
-            the firmware's battery compensation (``control.battery_compensation``) it caps
-            their thrust below 3.08 V, and with ``motor_cubic`` it sets the full-duty rotor
-            thrust of the direct loop too.
+            (``control.firmware``) is its thrust, up to the motor stage's cap
+            (``firmware_thrust``).
+        battery: V of the battery the firmware loops fly on (3.7, NOMINAL_BATTERY): the
+            firmware's motor stage (``control.battery_compensation``) turns commands into
+            duty against it (a full command is capped by it below 3.08 V, full duty always),
+            and with ``motor_cubic`` it sets the full-duty rotor thrust of the direct loop
+            too.
     """
 
     mass: float = 0.030

@@ -1,5 +1,8 @@
 """Calibrating the vehicle from real flights (``control.flightlogs``): the thrust curve
-(``thrust``), fitted on the official split's training flights and judged on the others."""
+(``thrust``, an equation-error fit), then optionally the rigid body's motor lag, inertia and
+rotor drag (``refine``, a simulation-error fit on closed-loop replays), fitted on the
+official split's training flights and judged on the others. ``refine`` needs the firmware
+bindings and is imported from its module."""
 
 from quadlab.control.calibration.thrust import (
     ThrustFit,

@@ -4,7 +4,10 @@ back with every key checked.
 Keys: ``mass`` (kg, > 0) and ``thrust_cubic`` (c0..c3, N per motor in v = vbat x duty /
 65535 V, rising with duty over [0, 4.2] V) are required; ``thrust_cubic_std`` (its
 spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_ratio``,
-``thrust_spread`` (one flight's thrust against the curve, a standard deviation), ``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports.
+``thrust_spread`` (one flight's thrust against the curve, a standard deviation),
+``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports;
+``motor_time_constant`` (s), ``inertia_scale``, ``rotor_drag_scale`` (multiples of the
+default body's) and ``refined_std`` what the replay refinement adds (``refine``).
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -25,6 +28,13 @@ from quadlab.control.errors import ControlError
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams, load_vehicle
 
 FORMAT = "quadlab-vehicle-1"
+REFINED_RANGES = {
+    "motor_time_constant": (0.0, 0.5),
+    "inertia_scale": (0.0, 10.0),
+    "rotor_drag_scale": (-1e-12, 10.0),
+}
+"""The replay refinement's keys (``calibration.refine``) and their admissible (low, high]:
+the motor time constant in s, inertia and rotor drag as multiples of the default body's."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +51,10 @@ class VehicleFile:
     fitted_on: tuple[str, ...] = ()
     held_out: tuple[str, ...] = ()
     residuals: dict[str, Any] = field(default_factory=dict)
+    motor_time_constant: float | None = None
+    inertia_scale: float | None = None
+    rotor_drag_scale: float | None = None
+    refined_std: dict[str, float] | None = None
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
@@ -65,19 +79,31 @@ class VehicleFile:
         at (``battery_range``' low end), else NOMINAL_BATTERY."""
         return self.battery_range[0] if self.battery_range else NOMINAL_BATTERY
 
+    def body(self, base: VehicleParams = CRAZYFLIE) -> VehicleParams:
+        """``base``'s rigid body with this mass and the replay refinement's parameters
+        where it has them (``calibration.refine``): motor time constant (s), inertia and
+        rotor drag as multiples of ``base``'s."""
+        changes: dict[str, Any] = {"mass": self.mass}
+        if self.motor_time_constant is not None:
+            changes["motor_time_constant"] = self.motor_time_constant
+        if self.inertia_scale is not None:
+            changes["inertia"] = tuple(self.inertia_scale * np.asarray(base.inertia))
+        if self.rotor_drag_scale is not None:
+            changes["rotor_drag"] = tuple(self.rotor_drag_scale * np.asarray(base.rotor_drag))
+        return base.with_changes(**changes)
+
     def params(
         self, battery: float | None = None, body: VehicleParams = CRAZYFLIE, name: str = ""
     ) -> VehicleParams:
         """The VehicleParams of this drone on a battery at ``battery`` V (default
-        ``default_battery``): ``body``'s rigid body (inertia, arm, drag, motor lag: not
-        fitted) with this mass, ``motor_cubic`` this thrust curve, and the full-duty rotor
+        ``default_battery``): ``body``'s rigid body with this mass and any refined
+        parameters (``body``), ``motor_cubic`` this thrust curve, and the full-duty rotor
         speed that gives the curve's thrust at the battery's voltage."""
         vb = self.default_battery if battery is None else float(battery)
         full = float(self.thrust(vb))
         if not full > 0:
             raise ControlError(f"vehicle: the thrust curve gives no thrust at {vb:g} V")
-        return body.with_changes(
-            mass=self.mass,
+        return self.body(body).with_changes(
             motor_cubic=tuple(self.thrust_cubic),
             battery=vb,
             rotor_speed_max=float(np.sqrt(full / body.k_thrust)),
@@ -90,10 +116,17 @@ class VehicleFile:
         (``thrust_spread``: one flight's drone against the fitted curve, a standard
         deviation). Mass is not identifiable apart from thrust, so the thrust spread covers
         their ratio; the motor lag, delay and noise are not fitted and keep the set's
-        defaults. Empty without a spread."""
-        if self.thrust_spread is None:
-            return {}
-        return {"thrust_error": 2.0 * self.thrust_spread}
+        defaults. A replay refinement (``calibration.refine``) that fitted the motor time
+        constant sets its range, the fit +- twice its standard deviation (at least 5 ms
+        either side). Empty without either."""
+        out: dict[str, Any] = {}
+        if self.thrust_spread is not None:
+            out["thrust_error"] = 2.0 * self.thrust_spread
+        tau, std = self.motor_time_constant, (self.refined_std or {}).get("motor_time_constant")
+        if tau is not None and std is not None:
+            half = max(2.0 * std, 0.005)
+            out["motor_time_constant"] = (max(tau - half, 0.005), min(tau + half, 0.5))
+        return out
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -174,6 +207,23 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
         if not isinstance(doc["residuals"], dict):
             raise ControlError(f"{source}: residuals: expected a JSON object")
         kw["residuals"] = doc["residuals"]
+    for key, (lo, hi) in REFINED_RANGES.items():
+        if doc.get(key) is not None:
+            x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
+            if not lo < x <= hi:
+                raise ControlError(
+                    f"{source}: {key}: expected a number in ({lo:g}, {hi:g}], got {x!r}"
+                )
+            kw[key] = x
+    if doc.get("refined_std") is not None:
+        std = doc["refined_std"]
+        if not isinstance(std, dict) or set(std) - set(REFINED_RANGES):
+            raise ControlError(
+                f"{source}: refined_std: expected an object with keys among {sorted(REFINED_RANGES)}"
+            )
+        kw["refined_std"] = {
+            k: _numbers([v], 1, f"{source}: refined_std.{k}")[0] for k, v in std.items()
+        }
     return VehicleFile(**kw)
 
 

@@ -1,9 +1,11 @@
-"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--json]``:
+"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--refine] [--json]``:
 fit the vehicle to real flights (``control.calibration``).
 
-Today's fit is the equation-error fit of the steady thrust curve: the firmware's cubic in v
-= vbat x duty / 65535, scaled and offset, against the motion-capture vertical acceleration
-(``calibration.thrust``). It reports the parameters with their spread, each flight's
+First the equation-error fit of the steady thrust curve: the firmware's cubic in v = vbat x
+duty / 65535, scaled and offset, against the motion-capture vertical acceleration
+(``calibration.thrust``). With ``--refine``, then the simulation-error refinement of the
+motor lag, inertia and rotor drag on closed-loop replays of the training flights
+(``calibration.refine``). It reports the parameters with their spread, each flight's
 residual, and the held-out flights' against the training ones. A log that cannot be used
 (no airborne phase, no motion capture) is named and left out; none usable is bad input.
 """
@@ -33,6 +35,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="take-off mass, kg, stored beside the curve (not identifiable from flights; "
         "default NanoBench's stated 0.027)",
     )
+    p.add_argument(
+        "--refine",
+        action="store_true",
+        help="then fit the motor lag, inertia and rotor drag to closed-loop replays of the "
+        "training flights (needs the firmware bindings; minutes)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_calibrate)
 
@@ -51,6 +59,12 @@ def _calibrate(args: argparse.Namespace) -> int:
         raise FlightLogError("no usable flight to fit on (each was left out: see above)")
     fit = fit_thrust(train, NANOBENCH_MASS if args.mass is None else args.mass)
     veh = to_vehicle_file(fit, test)
+    refined = None
+    if args.refine:
+        from quadlab.control.calibration.refine import refine, summary
+
+        replay_fit = refine(veh, train, test)
+        veh, refined = replay_fit.apply(veh), summary(replay_fit)
     veh.write(args.out)
     doc = {
         "out": args.out,
@@ -58,18 +72,35 @@ def _calibrate(args: argparse.Namespace) -> int:
         "scale": fit.scale.tolist(),
         "scale_std": fit.scale_std.tolist(),
         "left_out": skipped + skipped_test,
+        "refine": refined,
     }
     if args.json:
         print(strict_json(doc))
     else:
         r = veh.residuals
         c = ", ".join(f"{x:.5f}" for x in veh.thrust_cubic)
+        held = (
+            f"{r['held_out']['mean']:.3f} mean / {r['held_out']['max']:.3f} max on "
+            f"{len(test)} held out"
+            if test
+            else "no flight held out"
+        )
         print(
             f"thrust per motor = {c} (c0..c3, N in v = vbat duty / 65535) at mass "
             f"{veh.mass:g} kg: {veh.thrust_ratio:.3f} of the firmware's curve plus "
             f"{fit.scale[1] * fit.mass * 1e3:.1f} mN (+- {fit.scale_std[0] / fit.scale[0]:.1%} "
             f"scale, flight bootstrap); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
-            f"mean on {len(train)} training flights, {r['held_out']['mean']:.3f} mean / "
-            f"{r['held_out']['max']:.3f} max on {len(test)} held out -> {args.out}"
+            f"mean on {len(train)} training flights, {held} -> {args.out}"
         )
+        if refined is not None:
+            ps = ", ".join(
+                f"{k} {v['value']:.4g} +- {v['std']:.2g}" for k, v in refined["parameters"].items()
+            )
+            judged = refined.get("held_out", {}).get("mean")
+            print(
+                f"replay refinement: {ps}; replay RMSE over the first {refined['window_s']:g} s "
+                f"{refined['train_before']['mean']:.3f} -> {refined['train']['mean']:.3f} m mean "
+                f"on the training flights"
+                + (f", {judged:.3f} m on the held-out ones" if judged is not None else "")
+            )
     return 0
