@@ -22,6 +22,10 @@ class Disturbances:
         position_noise, velocity_noise, attitude_noise, rate_noise: standard deviations of
             the measured state (m, m/s, rad, rad/s).
         latency: measurement delay, s (rounded to control periods).
+        estimate_error: (3,) standard deviations of a slowly varying error of the measured
+            position per axis, m: the on-board estimate against the truth, a first-order
+            Gauss-Markov process (``calibration.estimator`` fits it to real flights).
+        estimate_error_time: its correlation time, s.
         seed: random seed for gusts and noise.
     """
 
@@ -35,6 +39,8 @@ class Disturbances:
     attitude_noise: float = 0.0
     rate_noise: float = 0.0
     latency: float = 0.0
+    estimate_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    estimate_error_time: float = 0.5
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -61,6 +67,13 @@ class Disturbances:
                 raise ControlError(f"disturbances.{f} must be a finite number >= 0, got {v}")
         if not (np.isfinite(self.gust_time_constant) and self.gust_time_constant > 0):
             raise ControlError("disturbances.gust_time_constant must be > 0 s")
+        e = self.estimate_error
+        if len(e) != 3 or not all(np.isfinite(x) and 0 <= x < 1 for x in e):
+            raise ControlError(
+                f"disturbances.estimate_error: expected 3 numbers in [0, 1) m, got {e!r}"
+            )
+        if not (np.isfinite(self.estimate_error_time) and self.estimate_error_time > 0):
+            raise ControlError("disturbances.estimate_error_time must be > 0 s")
 
     def wind_series(self, n: int, dt: float) -> np.ndarray:
         """(n, 3) wind velocity per control period, m/s."""
@@ -75,11 +88,21 @@ class Disturbances:
                 w[k] += g
         return w
 
-    def noise_series(self, n: int) -> np.ndarray:
-        """(n, 13) additive noise on the measured (x, v, q, w)."""
+    def noise_series(self, n: int, dt: float) -> np.ndarray:
+        """(n, 13) additive noise on the measured (x, v, q, w) per control period of dt s:
+        white noise, plus the estimate's Gauss-Markov error on the position."""
         rng = np.random.default_rng([self.seed, 2])
         out = np.zeros((n, 13))
         out[:, 0:3] = rng.normal(0.0, self.position_noise, (n, 3)) if self.position_noise else 0.0
+        if any(self.estimate_error) and n:
+            from scipy.signal import lfilter
+
+            a = np.exp(-dt / self.estimate_error_time)
+            std = np.asarray(self.estimate_error, dtype=float)
+            first = np.random.default_rng([self.seed, 4]).normal(0.0, 1.0, (n, 3))
+            shocks = first * np.sqrt(1.0 - a * a)
+            shocks[0] = first[0]  # started in its stationary distribution
+            out[:, 0:3] += lfilter([1.0], [1.0, -a], shocks, axis=0) * std
         out[:, 3:6] = rng.normal(0.0, self.velocity_noise, (n, 3)) if self.velocity_noise else 0.0
         out[:, 6:9] = (
             rng.normal(0.0, self.attitude_noise / 2, (n, 3)) if self.attitude_noise else 0.0

@@ -169,7 +169,7 @@ def _fly_firmware(
     true_vehicle = vehicle.with_changes(mass=vehicle.mass * (1.0 + dist.mass_error))
     p = true_vehicle.vector(np.asarray(dist.thrust_scale, dtype=float))
     winds = dist.wind_series(n, dt)
-    noise = dist.noise_series(n)
+    noise = dist.noise_series(n, dt)
     meas_delay = round(dist.latency * FIRMWARE_RATE)
     info: dict[str, Any] = {
         **setup.describe(),

@@ -44,6 +44,8 @@ class Scenario:
     motor_time_constant: float = CRAZYFLIE.motor_time_constant
     gust_std: float = 0.0
     position_noise: float = 0.0
+    estimate_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    estimate_error_time: float = 0.5
     seed: int = 0
 
     @property
@@ -62,6 +64,9 @@ class Scenario:
             parts.append(f"motor {self.motor_time_constant * 1e3:.0f} ms")
         if self.gust_std or self.position_noise:
             parts.append(f"gusts {self.gust_std:g} m/s, noise {self.position_noise * 1e3:g} mm")
+        if any(self.estimate_error):
+            mm = "/".join(f"{x * 1e3:.0f}" for x in self.estimate_error)
+            parts.append(f"estimate error {mm} mm over {self.estimate_error_time:g} s")
         return ", ".join(parts)
 
     def job(self, trajectory: Any, world: World, model: VehicleParams) -> dict[str, Any]:
@@ -74,6 +79,8 @@ class Scenario:
             thrust_scale=(1.0 + self.thrust_error,) * 4,
             gust_std=self.gust_std,
             position_noise=self.position_noise,
+            estimate_error=self.estimate_error,
+            estimate_error_time=self.estimate_error_time,
             seed=self.seed,
         )
         return {
@@ -137,6 +144,10 @@ class ScenarioSpec:
         mass_error, thrust_error: fractional ranges +-, of the believed vehicle's.
         motor_time_constant: (low, high) of the true motor lag, s.
         gust_std: m/s; position_noise: m (in the drawn scenarios).
+        estimate_error: (3,) m per axis, and estimate_error_time, s: the on-board estimate's
+            slowly varying error (``Disturbances.estimate_error``), flown alone once per
+            setup and in every drawn scenario; none by default, a calibrated vehicle's
+            from its flights (``calibration.VehicleFile.scenario_spreads``).
         samples: drawn scenarios per setup; seed: their seed.
     """
 
@@ -148,6 +159,8 @@ class ScenarioSpec:
     motor_time_constant: tuple[float, float] = (0.03, 0.08)
     gust_std: float = 0.3
     position_noise: float = 0.002
+    estimate_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    estimate_error_time: float = 0.5
     samples: int = 4
     seed: int = 0
 
@@ -169,6 +182,14 @@ class ScenarioSpec:
                 raise ControlError(f"scenarios.{f}: expected a number in [0, 1), got {v}")
         if not (isinstance(self.samples, int) and self.samples >= 0):
             raise ControlError(f"scenarios.samples: expected an integer >= 0, got {self.samples}")
+        e = self.estimate_error
+        if len(e) != 3 or not all(np.isfinite(x) and 0 <= x < 1 for x in e):
+            raise ControlError(f"scenarios.estimate_error: expected 3 numbers in [0, 1) m, got {e}")
+        if not (np.isfinite(self.estimate_error_time) and 0 < self.estimate_error_time <= 60):
+            raise ControlError(
+                "scenarios.estimate_error_time: expected a number in (0, 60] s, got "
+                f"{self.estimate_error_time}"
+            )
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready fields (``from_dict`` reads them back)."""
@@ -224,6 +245,13 @@ class ScenarioSpec:
                 {"motor_time_constant": lo},
                 {"motor_time_constant": hi},
             ]
+            if any(self.estimate_error):
+                ends.append(
+                    {
+                        "estimate_error": self.estimate_error,
+                        "estimate_error_time": self.estimate_error_time,
+                    }
+                )
             if direct:
                 ends.append({"rate": min(self.rates)})
             if offboard:
@@ -241,6 +269,8 @@ class ScenarioSpec:
                         motor_time_constant=float(rng.uniform(lo, hi)),
                         gust_std=self.gust_std,
                         position_noise=self.position_noise,
+                        estimate_error=self.estimate_error,
+                        estimate_error_time=self.estimate_error_time,
                         seed=self.seed * 1000 + k,
                     )
                 )

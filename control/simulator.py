@@ -249,7 +249,7 @@ def simulate(
         ctrl.vector,
         p,
         dist.wind_series(n, 1.0 / control_rate),
-        dist.noise_series(n),
+        dist.noise_series(n, 1.0 / control_rate),
         latency,
         dt,
         substeps,

@@ -7,7 +7,9 @@ spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_r
 ``thrust_spread`` (one flight's thrust against the curve, a standard deviation),
 ``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports;
 ``motor_time_constant`` (s), ``inertia_scale``, ``rotor_drag_scale`` (multiples of the
-default body's) and ``refined_std`` what the replay refinement adds (``refine``).
+default body's) and ``refined_std`` what the replay refinement adds (``refine``);
+``estimate_error`` (m per axis) and ``estimate_error_time`` (s) the on-board estimate's
+error (``estimator``).
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -55,6 +57,8 @@ class VehicleFile:
     inertia_scale: float | None = None
     rotor_drag_scale: float | None = None
     refined_std: dict[str, float] | None = None
+    estimate_error: tuple[float, float, float] | None = None
+    estimate_error_time: float | None = None
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
@@ -118,7 +122,8 @@ class VehicleFile:
         their ratio; the motor lag, delay and noise are not fitted and keep the set's
         defaults. A replay refinement (``calibration.refine``) that fitted the motor time
         constant sets its range, the fit +- twice its standard deviation (at least 5 ms
-        either side). Empty without either."""
+        either side); the on-board estimate's error fitted on the flights
+        (``estimator``) is flown as ``estimate_error``. Empty without any of these."""
         out: dict[str, Any] = {}
         if self.thrust_spread is not None:
             out["thrust_error"] = 2.0 * self.thrust_spread
@@ -126,6 +131,10 @@ class VehicleFile:
         if tau is not None and std is not None:
             half = max(2.0 * std, 0.005)
             out["motor_time_constant"] = (max(tau - half, 0.005), min(tau + half, 0.5))
+        if self.estimate_error is not None:
+            out["estimate_error"] = tuple(self.estimate_error)
+            if self.estimate_error_time is not None:
+                out["estimate_error_time"] = self.estimate_error_time
         return out
 
     def as_dict(self) -> dict[str, Any]:
@@ -224,6 +233,18 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
         kw["refined_std"] = {
             k: _numbers([v], 1, f"{source}: refined_std.{k}")[0] for k, v in std.items()
         }
+    if doc.get("estimate_error") is not None:
+        e = _numbers(doc["estimate_error"], 3, f"{source}: estimate_error")
+        if not all(0 <= x < 1 for x in e):
+            raise ControlError(f"{source}: estimate_error: expected 3 numbers in [0, 1) m, got {e}")
+        kw["estimate_error"] = e
+    if doc.get("estimate_error_time") is not None:
+        x = _numbers([doc["estimate_error_time"]], 1, f"{source}: estimate_error_time")[0]
+        if not 0 < x <= 60:
+            raise ControlError(
+                f"{source}: estimate_error_time: expected a number in (0, 60] s, got {x!r}"
+            )
+        kw["estimate_error_time"] = x
     return VehicleFile(**kw)
 
 

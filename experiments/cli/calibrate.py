@@ -47,6 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from quadlab.control.calibration import fit_thrust, to_vehicle_file
+    from quadlab.control.calibration.estimator import with_estimate_error
     from quadlab.control.calibration.thrust import NANOBENCH_MASS
     from quadlab.control.errors import FlightLogError
     from quadlab.control.flightlogs import read_usable
@@ -58,7 +59,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     if not train:
         raise FlightLogError("no usable flight to fit on (each was left out: see above)")
     fit = fit_thrust(train, NANOBENCH_MASS if args.mass is None else args.mass)
-    veh = to_vehicle_file(fit, test)
+    veh = with_estimate_error(to_vehicle_file(fit, test), train)
     refined = None
     if args.refine:
         from quadlab.control.calibration.refine import refine, summary
@@ -92,6 +93,12 @@ def _calibrate(args: argparse.Namespace) -> int:
             f"scale, flight bootstrap); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
             f"mean on {len(train)} training flights, {held} -> {args.out}"
         )
+        if veh.estimate_error is not None:
+            cm = " / ".join(f"{x * 100:.1f}" for x in veh.estimate_error)
+            print(
+                f"on-board estimate against motion capture: {cm} cm (x / y / z), correlated "
+                f"over {veh.estimate_error_time:.2f} s: flown by the scenario set"
+            )
         if refined is not None:
             ps = ", ".join(
                 f"{k} {v['value']:.4g} +- {v['std']:.2g}" for k, v in refined["parameters"].items()

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from quadlab.control.calibration import fit_thrust, to_vehicle_file
+from quadlab.control.calibration.estimator import with_estimate_error
 from quadlab.control.flightlogs import read_log, read_usable
 from quadlab.control.flightlogs.splits import split
 from quadlab.control.replay import replay
@@ -42,7 +43,7 @@ def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH)
     train, test = split(folder)  # 2
     train_recs, _ = read_usable(train)
     test_recs, _ = read_usable(test)
-    vfile = to_vehicle_file(fit_thrust(train_recs), test_recs)
+    vfile = with_estimate_error(to_vehicle_file(fit_thrust(train_recs), test_recs), train_recs)
     res = replay(rec, vehicle=vfile)  # 3
     vb = battery if battery is not None else vfile.battery_range[1]
     vehicle, spreads = vfile.params(vb), vfile.scenario_spreads()  # 4

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from quadlab.control import Disturbances, simulate
+from quadlab.control.errors import ControlError
 from quadlab.trajopt import min_snap
 
 
@@ -88,6 +89,38 @@ def test_gusts_follow_their_first_order_model():
         for k in (50, 250):
             r = np.corrcoef(g[:-k], g[k:])[0, 1]
             assert r == pytest.approx(np.exp(-k * dt / tau), abs=0.05)
+
+
+def test_the_estimate_error_follows_its_model_and_moves_the_flown_path(flight):
+    """The estimate's error is first-order Gauss-Markov per axis (its own standard
+    deviation, lag-k autocorrelation exp(-k dt / tau), started stationary), and a controller
+    follows its estimate: the flown path carries the slow error that white noise of the
+    same size averages out. At the shared flights' 2 / 2 / 1 cm over 0.47 s
+    (``calibration.estimator``; 3 cm in all) the report controller's flight lies 1.5-3 cm
+    RMS from the calm one on each of four seeds, where 2 cm of white noise moves it under
+    3 mm; measured 1.9-2.3 cm and 1.5 mm."""
+    n, dt = 200_000, 0.002
+    e = Disturbances(estimate_error=(0.02, 0.01, 0.0), estimate_error_time=0.3, seed=2)
+    x = e.noise_series(n, dt)[:, 0:3]
+    assert x[:, 0].std() == pytest.approx(0.02, rel=0.1)
+    assert x[:, 1].std() == pytest.approx(0.01, rel=0.1)
+    assert not x[:, 2].any()
+    for k in (50, 150):
+        r = np.corrcoef(x[:-k, 0], x[k:, 0])[0, 1]
+        assert r == pytest.approx(np.exp(-k * dt / 0.3), abs=0.05)
+    tr, calm = flight
+
+    def apart(dist):
+        log = simulate(tr, disturbances=dist)
+        m = min(len(log.positions), len(calm.positions))
+        return float(np.sqrt(np.mean(np.sum((log.positions[:m] - calm.positions[:m]) ** 2, 1))))
+
+    for seed in range(4):
+        slow = Disturbances(estimate_error=(0.02, 0.02, 0.01), estimate_error_time=0.47, seed=seed)
+        assert 0.015 <= apart(slow) <= 0.03, seed
+    assert apart(Disturbances(position_noise=0.02, seed=1)) <= 0.003
+    with pytest.raises(ControlError, match="estimate_error"):
+        Disturbances(estimate_error=(0.02, -0.01, 0.0))
 
 
 def test_steady_wind_pushes_the_vehicle_downwind(flight):

@@ -267,6 +267,34 @@ def test_the_real_flights_show_where_the_firmware_caps_the_thrust(flight_log):
     assert np.median(peaks["mellinger"]) >= V_AT_THRUST_MAX + 0.1, peaks["mellinger"]
 
 
+def test_the_estimate_error_is_fitted_on_the_training_flights_and_flown(flight_log, tmp_path):
+    """The on-board estimate against Vicon (``calibration.estimator``): on the training
+    flights 2.2 / 2.0 / 0.95 cm per axis, correlated over 0.47 s; on the held-out ones 1.8 /
+    1.8 / 0.94 cm over 0.28 s. Bounds: x, y 1.2-3 cm, z 0.5-1.5 cm, 0.15-1 s, and the two
+    sides within 30 % of each other. The vehicle file carries it into the scenario set: one
+    scenario per setup flies it alone and every drawn one with it."""
+    from quadlab.control.calibration import fit_thrust, read_vehicle, to_vehicle_file
+    from quadlab.control.calibration.estimator import fit_estimate_error, with_estimate_error
+    from quadlab.control.flightlogs import read_usable
+    from quadlab.control.scenarios import ScenarioSpec
+
+    train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
+    tr, te = read_usable(train)[0], read_usable(test)[0]
+    fits = [fit_estimate_error(r) for r in (tr, te)]
+    for f in fits:
+        assert all(0.012 <= x <= 0.03 for x in f.std[:2]) and 0.005 <= f.std[2] <= 0.015, f
+        assert 0.15 <= f.time <= 1.0, f
+    np.testing.assert_allclose(fits[1].std, fits[0].std, rtol=0.3)
+    vf = with_estimate_error(to_vehicle_file(fit_thrust(tr)), tr)
+    vf.write(tmp_path / "v.json")
+    spreads = read_vehicle(tmp_path / "v.json").scenario_spreads()
+    assert spreads["estimate_error"] == pytest.approx(fits[0].std)
+    assert spreads["estimate_error_time"] == pytest.approx(fits[0].time)
+    scen = ScenarioSpec(setups=("report",), **spreads).scenarios()
+    flown = [s for s in scen if any(s.estimate_error)]
+    assert len(flown) == 1 + 4 and not any(scen[0].estimate_error)  # alone + drawn; nominal
+
+
 def test_a_replay_is_free_running_and_scored_like_the_acceptance_check(
     firmware, flight_log, calibrated, tmp_path, capsys
 ):

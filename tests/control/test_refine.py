@@ -62,6 +62,9 @@ def test_the_refinement_fits_the_replays_no_worse_and_the_file_carries_it(
         ({"inertia_scale": 20.0}, "inertia_scale: expected a number in"),
         ({"refined_std": {"lag": 0.1}}, "refined_std: expected an object with keys"),
         ({"refined_std": {"inertia_scale": "x"}}, r"refined_std\.inertia_scale"),
+        ({"estimate_error": [0.02, 0.02]}, "estimate_error: expected a list of 3 numbers"),
+        ({"estimate_error": [0.02, 0.02, 1.5]}, r"estimate_error: expected 3 numbers in \[0, 1\)"),
+        ({"estimate_error_time": 0}, r"estimate_error_time: expected a number in \(0, 60\]"),
     ],
 )
 def test_bad_refined_values_are_named(change, words):
