@@ -73,6 +73,12 @@ class ReplayFit:
     evaluations: int = 0
     wall_time: float = 0.0
 
+    def summaries(self) -> dict[str, dict[str, float]]:
+        """Mean and max replay RMSE (m) of the training flights before and after the fit and
+        of the held-out ones at it (each present only with flights)."""
+        sets = (("train_before", self.before), ("train", self.train), ("held_out", self.held_out))
+        return {k: _summary(v) for k, v in sets if v}
+
     def apply(self, vfile: VehicleFile) -> VehicleFile:
         """``vfile`` with the fitted parameters, their deviations and the replay figures."""
         named = dict(zip(PARAMETERS, (float(v) for v in self.values), strict=True))
@@ -82,15 +88,7 @@ class ReplayFit:
             "train_before": self.before,
             "train": self.train,
             "held_out": self.held_out,
-            "summary": {
-                k: _summary(v)
-                for k, v in (
-                    ("train_before", self.before),
-                    ("train", self.train),
-                    ("held_out", self.held_out),
-                )
-                if v
-            },
+            "summary": self.summaries(),
         }
         std = dict(zip(PARAMETERS, (float(s) for s in self.std), strict=True))
         return replace(vfile, **named, refined_std=std, residuals=res)
@@ -209,15 +207,7 @@ def summary(fit: ReplayFit) -> dict[str, Any]:
             for n, v, s in zip(PARAMETERS, fit.values, fit.std, strict=True)
         },
         "window_s": fit.window,
-        **{
-            k: _summary(v)
-            for k, v in (
-                ("train_before", fit.before),
-                ("train", fit.train),
-                ("held_out", fit.held_out),
-            )
-            if v
-        },
+        **fit.summaries(),
         "evaluations": fit.evaluations,
         "wall_time": fit.wall_time,
     }
