@@ -32,6 +32,8 @@ here ``vbat`` is that filtered voltage.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 FIRMWARE_CUBIC = (-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930)
@@ -52,21 +54,54 @@ MIN_SUPPLY = 2.0
 """V: below this the compensation stops the motors (a damaged battery)."""
 
 
+_C0, _C1, _C2, _C3 = FIRMWARE_CUBIC
+_P = -_C2 / (3.0 * _C3)
+_Q0 = _P**3 + (_C2 * _C1 - 3.0 * _C3 * _C0) / (6.0 * _C3 * _C3)
+_Q1 = 3.0 * _C3 / (6.0 * _C3 * _C3)
+_K = (_C1 / (3.0 * _C3) - _P * _P) ** 3
+"""Cardano's constants for the firmware's cubic: q = _Q0 + _Q1 thrust (``_voltage``)."""
+
+
+def _voltage(thrust: float) -> float:
+    """V at which the firmware's cubic gives ``thrust`` (N), 0 below THRUST_MIN: the
+    firmware's Cardano formula (p, q, r of ``motorsCompensateBatteryVoltage``)."""
+    if thrust < THRUST_MIN:
+        return 0.0
+    q = _Q0 + _Q1 * thrust
+    qrp = math.sqrt(q * q + _K)
+    return math.cbrt(q + qrp) + math.cbrt(q - qrp) + _P
+
+
+def _duties(command: list[float], vbat: float, full: float) -> list[float]:
+    """The four duties (1 = full) of one set of uncapped commands (N): compensation, cap."""
+    if vbat < MIN_SUPPLY:
+        return [0.0] * len(command)
+    return _cap([_voltage(c) / vbat for c in command], full)
+
+
+def _cap(duty: list[float], full: float) -> list[float]:
+    """``powerDistributionCap`` on one set of duties: all lowered by the highest one's
+    excess over ``full``, none below zero."""
+    excess = max(max(duty) - full, 0.0)
+    return [max(d - excess, 0.0) for d in duty]
+
+
+def _rows(command: np.ndarray) -> tuple[np.ndarray, list[list[float]]]:
+    c = np.asarray(command, dtype=float)
+    if c.ndim == 0 or c.shape[-1] != 4:
+        raise ValueError(f"expected commands of shape (..., 4), got {c.shape}")
+    return c, c.reshape(-1, 4).tolist()
+
+
 def firmware_voltage(thrust: np.ndarray) -> np.ndarray:
     """V: the motor voltage at which the firmware's cubic gives ``thrust`` (N per motor, any
     shape), Cardano's formula as ``motorsCompensateBatteryVoltage`` computes it (the cubic
     rises for every v, so the inverse is unique); 0 below THRUST_MIN."""
-    c0, c1, c2, c3 = FIRMWARE_CUBIC
     t = np.asarray(thrust, dtype=float)
-    p = -c2 / (3.0 * c3)
-    r = c1 / (3.0 * c3)
-    q = p**3 + (c2 * c1 - 3.0 * c3 * (c0 - t)) / (6.0 * c3 * c3)
-    qrp = np.sqrt(q * q + (r - p * p) ** 3)
-    v = np.cbrt(q + qrp) + np.cbrt(q - qrp) + p
-    return np.where(t < THRUST_MIN, 0.0, v)
+    return np.array([_voltage(x) for x in t.ravel().tolist()]).reshape(t.shape)
 
 
-V_AT_THRUST_MAX = float(firmware_voltage(THRUST_MAX))
+V_AT_THRUST_MAX = _voltage(THRUST_MAX)
 """V: the motor voltage the firmware's cubic gives THRUST_MAX at (3.08 V)."""
 
 
@@ -75,18 +110,16 @@ def firmware_duty(command: np.ndarray, vbat: float, full: float = 1.0) -> np.nda
     distribution's uncapped ``command`` (..., 4), N per motor, on a battery at ``vbat`` V:
     the compensation, then the cap (module docstring, steps 2-3). ``full`` < 1 models motors
     that reach their full speed before full duty (``VehicleParams.firmware_thrust``)."""
-    if vbat < MIN_SUPPLY:
-        return np.zeros(np.shape(command))
-    return cap_duty(firmware_voltage(command) / vbat, full)
+    c, rows = _rows(command)
+    return np.array([_duties(r, vbat, full) for r in rows]).reshape(c.shape)
 
 
 def cap_duty(duty: np.ndarray, full: float = 1.0) -> np.ndarray:
     """The firmware's cap (``powerDistributionCap``) of compensated duty cycles (..., 4),
     1 = full duty: when one is above ``full``, all are lowered by its excess; none below
     zero."""
-    d = np.asarray(duty, dtype=float)
-    excess = np.maximum(d.max(axis=-1, keepdims=True) - full, 0.0)
-    return np.maximum(d - excess, 0.0)
+    d, rows = _rows(duty)
+    return np.array([_cap(r, full) for r in rows]).reshape(d.shape)
 
 
 def motor_voltage(command: np.ndarray, vbat: float, full: float = 1.0) -> np.ndarray:
@@ -103,10 +136,18 @@ def compensated_thrust(
 ) -> np.ndarray:
     """N per motor (..., 4) a drone whose thrust is ``cubic`` (c0..c3, N in motor volts)
     makes of the power distribution's uncapped ``command`` (..., 4), N per motor, on a
-    battery at ``vbat`` V (``full``: the duty its motors reach full speed at)."""
-    v = motor_voltage(command, vbat, full)
-    f = np.polynomial.polynomial.polyval(v, cubic)
-    return np.where(v > 0.0, np.maximum(f, 0.0), 0.0)
+    battery at ``vbat`` V (``full``: the duty its motors reach full speed at). Plain Python
+    per set of four: a firmware loop calls it every computing tick."""
+    c, rows = _rows(command)
+    c0, c1, c2, c3 = cubic
+    out = []
+    for r in rows:
+        row = []
+        for d in _duties(r, vbat, full):
+            v = vbat * d
+            row.append(max(((c3 * v + c2) * v + c1) * v + c0, 0.0) if v > 0.0 else 0.0)
+        out.append(row)
+    return np.array(out).reshape(c.shape)
 
 
 def compensated_ceiling(

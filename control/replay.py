@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import _kernels as K
-from quadlab.control.battery_compensation import compensated_thrust
+from quadlab.control.battery_compensation import compensated_thrust, firmware_voltage
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
 from quadlab.control.flightlogs.record import FlightRecord
@@ -171,6 +171,7 @@ def replay(
         if rec.estimate_velocity is not None:
             err[:, 3:6] = _hold(rec.t, rec.estimate_velocity - rec.velocity, t)
     k_warm = _warm_up(fc, rec, yaw) if warm_up else 0
+    v_top = float(firmware_voltage(body.max_thrust / 4.0))
     states = np.empty((len(t), 17))
     thrusts = np.zeros((len(t), 4))
     states[0] = s
@@ -188,7 +189,10 @@ def replay(
             fc.set_state(K.measured(states, k, 0, err[k]))
             cmd = fc.step(tick)
             vk = float(vb[k])
-            f = compensated_thrust(cmd, vk) if vehicle is None else vehicle.rotor_thrust(cmd, vk)
+            if vehicle is None:  # full duty where the rotors reach full speed
+                f = compensated_thrust(cmd, vk, full=min(1.0, v_top / vk))
+            else:
+                f = vehicle.rotor_thrust(cmd, vk)
         thrusts[k] = f
         s, code = K.plant_step(s, f, p, wind, dt, 1, RUNAWAY_SPEED)
         states[k + 1] = s

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -126,11 +127,19 @@ class VehicleParams:
         c = np.asarray(command, dtype=float)
         if self.motor_cubic is not None:
             return compensated_thrust(c, self.battery, self.motor_cubic)
-        top = min(self.max_thrust / 4.0, compensated_ceiling(self.battery, collective_capped=False))
-        if c.size and c.min() >= THRUST_MIN and c.max() <= top:
+        top, full = self._full_speed
+        vals = c.ravel().tolist()
+        if vals and min(vals) >= THRUST_MIN and max(vals) <= top:
             return c  # (the compensation inverts the firmware's own curve exactly)
-        full = float(firmware_voltage(top)) / self.battery
         return compensated_thrust(c, self.battery, full=full)
+
+    @cached_property
+    def _full_speed(self) -> tuple[float, float]:
+        """(N per motor, duty): without ``motor_cubic``, the most one motor makes through
+        the firmware's stage (its rotor model's full thrust, or full duty on the battery if
+        that is less) and the duty it takes (1 or less); computed once per vehicle."""
+        top = min(self.max_thrust / 4.0, compensated_ceiling(self.battery, collective_capped=False))
+        return top, float(firmware_voltage(top)) / self.battery
 
     def firmware_ceiling(self, collective_capped: bool = True) -> float:
         """N: the most collective thrust a firmware loop gets of this drone on its battery,
