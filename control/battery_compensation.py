@@ -87,10 +87,11 @@ def _cap(duty: list[float], full: float) -> list[float]:
 
 
 def _rows(command: np.ndarray) -> tuple[np.ndarray, list[list[float]]]:
+    """(the array, its rows of four as lists) of (..., 4) values."""
     c = np.asarray(command, dtype=float)
     if c.ndim == 0 or c.shape[-1] != 4:
         raise ValueError(f"expected commands of shape (..., 4), got {c.shape}")
-    return c, c.reshape(-1, 4).tolist()
+    return c, [c.tolist()] if c.ndim == 1 else c.reshape(-1, 4).tolist()
 
 
 def firmware_voltage(thrust: np.ndarray) -> np.ndarray:
@@ -147,7 +148,7 @@ def compensated_thrust(
             v = vbat * d
             row.append(max(((c3 * v + c2) * v + c1) * v + c0, 0.0) if v > 0.0 else 0.0)
         out.append(row)
-    return np.array(out).reshape(c.shape)
+    return np.array(out[0] if c.ndim == 1 else out).reshape(c.shape)
 
 
 def compensated_ceiling(
