@@ -153,11 +153,14 @@ def refine(
 
     Raises:
         ControlError: no training flight, or a flight the replay cannot fly (named).
+        FirmwareMissing: the firmware bindings are not installed (before any replay).
     """
+    from quadlab.control.firmware import firmware_module
     from scipy.optimize import least_squares
 
     if not train:
         raise ControlError("the replay refinement needs at least one training flight")
+    firmware_module()  # the replays fly the firmware's controllers: say so at once
     t0 = time.perf_counter()
     names = [Path(r.source).name for r in train]
     pool = ProcessPoolExecutor(processes) if processes > 1 else None

@@ -70,3 +70,18 @@ def test_the_refinement_fits_the_replays_no_worse_and_the_file_carries_it(
 def test_bad_refined_values_are_named(change, words):
     with pytest.raises(ControlError, match=words):
         vehicle_from_dict({**WEAK, **change}, "v.json")
+
+
+def test_the_refinement_without_the_firmware_says_how_to_install_it(
+    no_firmware, flight_log, tmp_path, capsys
+):
+    """``quadlab calibrate --refine`` on a machine without cffirmware: exit 2, one line
+    naming the install, no vehicle file written."""
+    from quadlab.experiments.cli.main import main
+
+    log = flight_log("nanobench/pid_B9_trefoil_slow_rep1.csv.gz")
+    out = tmp_path / "v.json"
+    assert main(["calibrate", str(log), "--out", str(out), "--refine"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install ../shared/crazyflie-firmware/" in err
+    assert not out.exists()
