@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from quadlab.control.errors import ControlError
 
 FIRMWARE_CUBIC = (-0.02476537916, 0.06523793528, -0.02679250497, 0.00677678930)
 """N per motor in v (V): the firmware's own thrust model for the 2.1+ propellers
@@ -90,7 +91,7 @@ def _rows(command: np.ndarray) -> tuple[np.ndarray, list[list[float]]]:
     """(the array, its rows of four as lists) of (..., 4) values."""
     c = np.asarray(command, dtype=float)
     if c.ndim == 0 or c.shape[-1] != 4:
-        raise ValueError(f"expected commands of shape (..., 4), got {c.shape}")
+        raise ControlError(f"motor stage: expected values of shape (..., 4), got {c.shape}")
     return c, [c.tolist()] if c.ndim == 1 else c.reshape(-1, 4).tolist()
 
 

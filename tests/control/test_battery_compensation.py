@@ -67,6 +67,15 @@ def test_the_battery_caps_the_voltage_and_an_uncapped_command_reaches_full_duty(
     np.testing.assert_allclose(d[1:], firmware_voltage(0.08) / 3.7 - excess, rtol=1e-12)
 
 
+def test_a_dead_battery_stops_the_motors_and_shapes_are_checked():
+    """Below 2 V the compensation gives zero duty (the firmware's guard against a damaged
+    battery); values that are not sets of four are refused, naming the shape."""
+    np.testing.assert_array_equal(compensated_thrust(np.full((3, 4), 0.05), 1.9), 0.0)
+    assert compensated_thrust(np.full((2, 5, 4), 0.05), 3.7).shape == (2, 5, 4)
+    with pytest.raises(ControlError, match=r"shape \(\.\.\., 4\), got \(3,\)"):
+        firmware_duty(np.zeros(3), 3.7)
+
+
 def test_the_cap_is_the_firmwares_own(firmware):
     """``cap_duty`` against the firmware's ``powerDistributionCap`` (bindings) on the same
     compensated duty, 300 random sets of four (-20000..140000 counts, one past full duty
