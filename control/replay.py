@@ -6,8 +6,9 @@ tick the controller gets the setpoint logged last before it (position only, as t
 NanoBench flights streamed them: ``FirmwareController.set_position``), the yaw the flight
 started with, and the simulated state (or, with ``estimate_error``, the simulated state
 plus the logged estimate's error against motion capture at that time). The plant starts
-from the logged position, velocity, attitude and body rates and is never reset to or
-blended with the log. With a calibrated vehicle (``calibration.VehicleFile``) the
+from the logged position, velocity, attitude and body rates, its rotors at the speeds the
+logged duty gives (``_start_rotor_speeds``), and is never reset to or blended with the
+log. With a calibrated vehicle (``calibration.VehicleFile``) the
 firmware's commands become this drone's thrust through the firmware's motor stage
 (battery compensation, then the cap at full duty) at the logged battery voltage
 (``VehicleFile.rotor_thrust``); without one, through the same stage and the firmware's own
@@ -27,9 +28,13 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import _kernels as K
-from quadlab.control.battery_compensation import compensated_thrust, firmware_voltage
+from quadlab.control.battery_compensation import (
+    FIRMWARE_CUBIC,
+    compensated_thrust,
+    firmware_voltage,
+)
 from quadlab.control.errors import FlightLogError
-from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
+from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 
@@ -67,6 +72,23 @@ def _hold(t_log: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
     """values (N, ...) logged at t_log, held from each sample to the next, at times t."""
     k = np.clip(np.searchsorted(t_log, t, side="right") - 1, 0, len(t_log) - 1)
     return values[k]
+
+
+def _start_rotor_speeds(rec: FlightRecord, k: int, vehicle: Any, body: VehicleParams) -> np.ndarray:
+    """(4,) rad/s the plant's rotors start at, in quadlab's rotor order: the speeds that
+    give the thrust the logged duty and battery make at sample ``k`` (through the drone's
+    curve: a vehicle file's, else the firmware's own), so the motors start where the real
+    ones were (the airborne phase begins in the climb, at 85-95 % duty); the hover speed
+    where the log has no duty there."""
+    duty = None if rec.duty is None else rec.duty[k]
+    vb = None if rec.vbat is None else rec.vbat[k]
+    if duty is None or vb is None or not (np.all(np.isfinite(duty)) and np.isfinite(vb)):
+        return np.full(4, body.hover_rotor_speed)
+    v = vb * np.asarray(duty, dtype=float)[list(ROTOR_MOTORS)] / 65535.0
+    cubic = FIRMWARE_CUBIC if vehicle is None else vehicle.thrust_cubic
+    thrust = np.maximum(np.polynomial.polynomial.polyval(v, cubic), 0.0)
+    w = np.sqrt(thrust / body.k_thrust)
+    return np.clip(w, body.rotor_speed_min, body.rotor_speed_max)
 
 
 def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
@@ -160,7 +182,7 @@ def replay(
     s[6:10] = q / np.linalg.norm(q)
     if rec.angular_velocity is not None and np.all(np.isfinite(rec.angular_velocity[k0])):
         s[10:13] = rec.angular_velocity[k0]
-    s[13:17] = body.hover_rotor_speed
+    s[13:17] = _start_rotor_speeds(rec, k0, vehicle, body)
     qx, qy, qz, qw = s[6:10]
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     sp = _hold(rec.t, rec.setpoint_position, t)
