@@ -1,4 +1,4 @@
-"""The Crazyflie firmware's motor stage in numpy: what thrust a drone makes of the power
+"""The Crazyflie firmware's motor stage in Python: what thrust a drone makes of the power
 distribution's commands on a given battery (firmware 2a18fc2 / 2025.12.1,
 ``stabilizer.c`` ``controlMotors``: ``powerDistribution``, ``batteryCompensation``, then
 ``powerDistributionCap``).
@@ -25,7 +25,7 @@ are capped at) gives the curve at min(V_AT_THRUST_MAX, vbat): above V_AT_THRUST_
 (3.08 V) the battery does not matter for those. The logged NanoBench flights confirm both:
 their PID's logged ``cmd_thrust`` through steps 2-3 gives the logged mean duty within 3 %
 (median over a flight), no PID flight's four motors average more than 3.11 V, and their
-Mellinger's average 3.19-3.40 V on take-off (``tests/control/test_flightlogs.py``).
+Mellinger's average 3.04-3.40 V on take-off (median 3.24 V) (``tests/control/test_flightlogs.py``).
 The firmware low-passes its battery reading (``supplyVoltage``, 0.01 per 1 kHz tick);
 here ``vbat`` is that filtered voltage.
 """
