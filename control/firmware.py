@@ -113,6 +113,32 @@ def firmware_max_thrust_accel(vehicle: VehicleParams, collective_capped: bool = 
     return vehicle.firmware_ceiling(collective_capped) / vehicle.mass
 
 
+def mellinger_hover_mass_thrust(vehicle: VehicleParams) -> float:
+    """Counts per N: the ``ctrlMel.massThrust`` at which Mellinger's hover command (its
+    mass times g) makes ``vehicle`` hold its weight on its battery through the firmware's
+    motor stage, so that its height integral (capped by ``i_range_z``) holds nothing.
+    The firmware's default, 132000, suits the drone its curve describes (136531 would be
+    exact); a drone that gets less thrust per command than the firmware believes needs
+    more, or it hangs below its setpoint: the NanoBench drone's Mellinger flights hang
+    9-11 cm low, its calibrated model 12.6 cm at 132000 and none at this value (220000 on
+    3.9 V; tests/control/test_battery_compensation.py). Raises ControlError when the
+    drone cannot hold its weight at full duty."""
+    from scipy.optimize import brentq
+
+    weight = vehicle.mass * GRAVITY
+
+    def short(t: float) -> float:  # collective made of a per-motor command t, minus weight
+        return 4.0 * float(vehicle.firmware_thrust(np.full(4, t))[0]) - weight
+
+    top = 0.5  # N per motor: past full duty on any battery
+    if short(top) < 0:
+        raise ControlError(
+            f"vehicle {vehicle.name}: cannot hold its weight at full duty on {vehicle.battery:g} V"
+        )
+    t = brentq(short, weight / 40.0, top, xtol=1e-9)
+    return t / _THRUST_PER_COUNT / weight
+
+
 def motor_thrust(command: np.ndarray) -> np.ndarray:
     """Thrust (N) per motor of power-distribution commands (0..65535, battery compensated)."""
     return np.asarray(command, dtype=float) * _THRUST_PER_COUNT
@@ -162,6 +188,8 @@ class FirmwareController:
             self._m = fw.controllerMellinger_t()
             fw.controllerMellingerInit(self._m)
             self._m.mass = vehicle.mass
+            if vehicle.mellinger_mass_thrust is not None:
+                self._m.massThrust = vehicle.mellinger_mass_thrust
             self._call = lambda tick: fw.controllerMellinger(
                 self._m, self.control, self.setpoint, self.sensors, self.state, tick
             )

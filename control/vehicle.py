@@ -60,6 +60,10 @@ class VehicleParams:
             duty against it (a full command is capped by it below 3.08 V, full duty always),
             and with ``motor_cubic`` it sets the full-duty rotor thrust of the direct loop
             too.
+        mellinger_mass_thrust: the firmware parameter ``ctrlMel.massThrust`` (counts per N
+            of collective thrust) the drone's Mellinger flies with; None: the firmware's
+            default (132000). ``control.firmware.mellinger_hover_mass_thrust`` gives the
+            value at which a calibrated drone's hover needs no height integral.
     """
 
     mass: float = 0.030
@@ -76,6 +80,7 @@ class VehicleParams:
     body_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
     motor_cubic: tuple[float, float, float, float] | None = None
     battery: float = NOMINAL_BATTERY
+    mellinger_mass_thrust: float | None = None
     name: str = field(default="crazyflie2", compare=False)
 
     def __post_init__(self) -> None:
@@ -99,6 +104,11 @@ class VehicleParams:
             raise ControlError(
                 f"vehicle {self.name}: battery must be a voltage in ({MIN_BATTERY:g}, 4.4] V, "
                 f"got {self.battery!r}"
+            )
+        m = self.mellinger_mass_thrust
+        if m is not None and not (isinstance(m, (int, float)) and np.isfinite(m) and m > 0):
+            raise ControlError(
+                f"vehicle {self.name}: mellinger_mass_thrust must be a positive number, got {m!r}"
             )
         if self.motor_cubic is not None:
             c = self.motor_cubic

@@ -9,7 +9,9 @@ spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_r
 ``motor_time_constant`` (s), ``inertia_scale``, ``rotor_drag_scale`` (multiples of the
 default body's) and ``refined_std`` what the replay refinement adds (``refine``);
 ``estimate_error`` (m per axis) and ``estimate_error_time`` (s) the on-board estimate's
-error (``estimator``).
+error (``estimator``); ``mellinger_mass_thrust`` (counts per N) the drone's
+``ctrlMel.massThrust`` where the lab has set it (``quadlab calibrate`` prints the value
+that makes this drone hover on its setpoint; absent: the firmware's default).
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -59,6 +61,7 @@ class VehicleFile:
     refined_std: dict[str, float] | None = None
     estimate_error: tuple[float, float, float] | None = None
     estimate_error_time: float | None = None
+    mellinger_mass_thrust: float | None = None
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
@@ -108,6 +111,7 @@ class VehicleFile:
         if not full > 0:
             raise ControlError(f"vehicle: the thrust curve gives no thrust at {vb:g} V")
         return self.body(body).with_changes(
+            mellinger_mass_thrust=self.mellinger_mass_thrust,
             motor_cubic=tuple(self.thrust_cubic),
             battery=vb,
             rotor_speed_max=float(np.sqrt(full / body.k_thrust)),
@@ -238,6 +242,13 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
         if not all(0 <= x < 1 for x in e):
             raise ControlError(f"{source}: estimate_error: expected 3 numbers in [0, 1) m, got {e}")
         kw["estimate_error"] = e
+    if doc.get("mellinger_mass_thrust") is not None:
+        x = _numbers([doc["mellinger_mass_thrust"]], 1, f"{source}: mellinger_mass_thrust")[0]
+        if not 1e4 <= x <= 1e6:
+            raise ControlError(
+                f"{source}: mellinger_mass_thrust: expected counts per N in [1e4, 1e6], got {x!r}"
+            )
+        kw["mellinger_mass_thrust"] = x
     if doc.get("estimate_error_time") is not None:
         x = _numbers([doc["estimate_error_time"]], 1, f"{source}: estimate_error_time")[0]
         if not 0 < x <= 60:

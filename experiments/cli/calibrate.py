@@ -74,6 +74,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         "scale_std": fit.scale_std.tolist(),
         "left_out": skipped + skipped_test,
         "refine": refined,
+        "mellinger_hover_mass_thrust": _mellinger_hover(veh),
     }
     if args.json:
         print(strict_json(doc))
@@ -93,6 +94,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             f"scale, flight bootstrap); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
             f"mean on {len(train)} training flights, {held} -> {args.out}"
         )
+        _print_mellinger_advice(veh)
         if veh.estimate_error is not None:
             cm = " / ".join(f"{x * 100:.1f}" for x in veh.estimate_error)
             print(
@@ -111,3 +113,29 @@ def _calibrate(args: argparse.Namespace) -> int:
                 + (f", {judged:.3f} m on the held-out ones" if judged is not None else "")
             )
     return 0
+
+
+def _mellinger_hover(veh) -> float | None:
+    """The ``ctrlMel.massThrust`` this drone hovers on its setpoint with, counts per N (None
+    when it cannot hold its weight on its least battery)."""
+    from quadlab.control.errors import ControlError
+    from quadlab.control.firmware import mellinger_hover_mass_thrust
+
+    try:
+        return mellinger_hover_mass_thrust(veh.params())
+    except ControlError:
+        return None
+
+
+def _print_mellinger_advice(veh) -> None:
+    """Say the ``ctrlMel.massThrust`` this drone hovers on its setpoint with (the firmware's
+    default leaves a drone weaker than it believes hanging low under Mellinger)."""
+    mt = _mellinger_hover(veh)
+    if mt is None:
+        print("Mellinger: the drone cannot hold its weight at full duty on its least battery")
+        return
+    print(
+        f"Mellinger: set ctrlMel.massThrust to {mt:.0f} on the drone (firmware default 132000) "
+        f'and "mellinger_mass_thrust": {mt:.0f} in the vehicle file, or it hangs below its '
+        "setpoint (its height integral is capped)"
+    )

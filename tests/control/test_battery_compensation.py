@@ -155,6 +155,7 @@ def test_a_weak_drone_is_refused_with_the_reason():
         ({"battery": 1.5}, "battery must be a voltage"),
         ({"motor_cubic": (0.1, 0.2)}, "motor_cubic must be 4 finite numbers"),
         ({"motor_cubic": (-1.0, 0.0, 0.0, 0.0)}, "gives no thrust at full command"),
+        ({"mellinger_mass_thrust": -5.0}, "mellinger_mass_thrust must be a positive number"),
     ],
 )
 def test_bad_vehicle_values_are_named(change, words):
@@ -167,19 +168,26 @@ def test_a_calibrated_drone_hangs_below_its_setpoint_as_the_real_one_does(firmwa
     2 %) but hangs below the setpoint: the firmware's commands buy it less thrust than it
     believes, and Mellinger's height integral is capped (i_range_z), so the offset stays.
     The real Mellinger flights hang 9-11 cm low (issue 25); quadlab's default vehicle, the
-    drone the firmware believes, hovers on its setpoint. Measured: -0.126 m and +0.000 m;
-    bounds 0.08-0.16 m low and within 2 cm."""
+    drone the firmware believes, hovers on its setpoint, and so does the weak drone once
+    ``ctrlMel.massThrust`` is set for it (``mellinger_hover_mass_thrust``: 220155 counts
+    per N against the firmware's 132000). Measured: -0.126 m, +0.000 m and -0.000 m; bounds
+    0.08-0.16 m low and within 2 cm."""
+    from quadlab.control.firmware import mellinger_hover_mass_thrust
     from quadlab.control.flight_setup import FlightSetup
     from quadlab.control.loops import fly
     from quadlab.trajopt import PiecewisePolynomial
 
     hover = PiecewisePolynomial(np.array([0.0, 3.0]), np.array([[[0.0, 0.0, 1.0, 0.0]]]))
+    weak = WEAK.params(3.9)
+    tuned = weak.with_changes(mellinger_mass_thrust=mellinger_hover_mass_thrust(weak))
+    assert tuned.mellinger_mass_thrust == pytest.approx(220155, rel=1e-3)
+    assert mellinger_hover_mass_thrust(CRAZYFLIE) == pytest.approx(65535 / 0.48, rel=1e-9)
     offsets = {}
-    for name, veh in (("calibrated", WEAK.params(3.9)), ("default", CRAZYFLIE)):
+    for name, veh in (("calibrated", weak), ("default", CRAZYFLIE), ("tuned", tuned)):
         log = fly(hover, None, FlightSetup("onboard", "mellinger"), vehicle=veh, settle_time=4.0)
         late = log.t[1:] > 4.0
         thrust = (veh.k_thrust * log.commands[late] ** 2).sum(axis=1)
         assert thrust.mean() == pytest.approx(veh.mass * 9.81, rel=0.02)
         offsets[name] = float(np.mean(log.states[1:][late, 2]) - 1.0)
     assert -0.16 <= offsets["calibrated"] <= -0.08, offsets
-    assert abs(offsets["default"]) <= 0.02, offsets
+    assert abs(offsets["default"]) <= 0.02 and abs(offsets["tuned"]) <= 0.02, offsets
