@@ -87,10 +87,13 @@ class VehicleFile:
         return self.battery_range[0] if self.battery_range else NOMINAL_BATTERY
 
     def body(self, base: VehicleParams = CRAZYFLIE) -> VehicleParams:
-        """``base``'s rigid body with this mass and the replay refinement's parameters
-        where it has them (``calibration.refine``): motor time constant (s), inertia and
-        rotor drag as multiples of ``base``'s."""
+        """``base``'s rigid body with this mass, the replay refinement's parameters where
+        it has them (``calibration.refine``: motor time constant (s), inertia and rotor drag
+        as multiples of ``base``'s) and its Mellinger ``massThrust`` where set (a replay of
+        this drone's flights then flies it too)."""
         changes: dict[str, Any] = {"mass": self.mass}
+        if self.mellinger_mass_thrust is not None:  # the drone's firmware setting
+            changes["mellinger_mass_thrust"] = self.mellinger_mass_thrust
         if self.motor_time_constant is not None:
             changes["motor_time_constant"] = self.motor_time_constant
         if self.inertia_scale is not None:
@@ -111,7 +114,6 @@ class VehicleFile:
         if not full > 0:
             raise ControlError(f"vehicle: the thrust curve gives no thrust at {vb:g} V")
         return self.body(body).with_changes(
-            mellinger_mass_thrust=self.mellinger_mass_thrust,
             motor_cubic=tuple(self.thrust_cubic),
             battery=vb,
             rotor_speed_max=float(np.sqrt(full / body.k_thrust)),
