@@ -2,7 +2,8 @@
 quadlab's default vehicle (today's figures) beside the one for a calibrated vehicle
 (``quadlab calibrate``'s file) at each end of its calibration's battery range, across the
 lab's loops (the default set), across the direct and onboard Mellinger loops (ONBOARD) and
-across the direct loop alone.
+across the direct loop alone; and across ONBOARD once more with the drone's Mellinger set
+for it (``ctrlMel.massThrust`` from ``firmware.mellinger_hover_mass_thrust``).
 
 For each map, vehicle, battery and set: the flight time, peak speed and peak collective
 thrust (N, and over the loop's ceiling) of the flight-ready trajectory, or why there is
@@ -26,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from quadlab.control.calibration import read_vehicle, vehicle_params
+from quadlab.control.firmware import mellinger_hover_mass_thrust
 from quadlab.control.scenarios import default_setups
 from quadlab.experiments.pipeline import make_trajectory
 from quadlab.experiments.results import strict_json
@@ -87,6 +89,17 @@ def run(vehicle_file: str, maps: list[str]) -> dict[str, Any]:
         for label, veh, spreads in vehicles:
             for setups in dict.fromkeys((default_setups(), ONBOARD, ("report",))):
                 rows.append({"vehicle": label, **_one(m, setups, veh, spreads)})
+            if veh is not None and veh.mellinger_mass_thrust is None:
+                try:  # the drone's Mellinger set for it (ctrlMel.massThrust)
+                    tuned = veh.with_changes(mellinger_mass_thrust=mellinger_hover_mass_thrust(veh))
+                except QuadlabError:
+                    continue
+                rows.append(
+                    {
+                        "vehicle": f"{label}, massThrust {tuned.mellinger_mass_thrust:.0f}",
+                        **_one(m, ONBOARD, tuned, spreads),
+                    }
+                )
     return {
         "vehicle_file": vehicle_file,
         "mass": cal.mass,
