@@ -228,23 +228,30 @@ def test_a_bad_vehicle_file_is_named(change, words, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def calibrated():
-    """The thrust curve fitted on the official split's training flights, as a vehicle
-    file (skips without the shared logs)."""
+def split_records():
+    """(training, held-out) FlightRecords of the official split, read once per module
+    (skips without the shared logs)."""
     from pathlib import Path
 
-    from quadlab.control.calibration import fit_thrust, to_vehicle_file
+    from quadlab.control.flightlogs import read_usable
 
     folder = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
     if not folder.is_dir():
         pytest.skip(f"no NanoBench flights at {folder}")
-    from quadlab.control.flightlogs import read_usable
-
-    train, _ = split(folder)
-    return to_vehicle_file(fit_thrust(read_usable(train)[0]))
+    train, test = split(folder)
+    return read_usable(train)[0], read_usable(test)[0]
 
 
-def test_the_real_flights_show_where_the_firmware_caps_the_thrust(flight_log):
+@pytest.fixture(scope="module")
+def calibrated(split_records):
+    """The thrust curve fitted on the official split's training flights, as a vehicle
+    file."""
+    from quadlab.control.calibration import fit_thrust, to_vehicle_file
+
+    return to_vehicle_file(fit_thrust(split_records[0]))
+
+
+def test_the_real_flights_show_where_the_firmware_caps_the_thrust(split_records):
     """The firmware's motor stage (``control.battery_compensation``) as the logged flights
     show it. PID's position loop caps its collective command at 65535 per motor, which the
     compensation turns into at most 3.08 V per motor on average (the cubic is convex, so
@@ -254,11 +261,9 @@ def test_the_real_flights_show_where_the_firmware_caps_the_thrust(flight_log):
     (take-off, a 0.9 m climb in under a second). Measured: PID at most 3.108 V; Mellinger
     3.04-3.40 V, median 3.24 V."""
     from quadlab.control.battery_compensation import V_AT_THRUST_MAX
-    from quadlab.control.flightlogs import read_usable
 
-    train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
     peaks: dict[str, list[float]] = {"pid": [], "mellinger": []}
-    for rec in read_usable(train + test)[0]:
+    for rec in split_records[0] + split_records[1]:
         w = (rec.t >= rec.phase("takeoff").start) & (rec.t <= rec.phase("airborne").end)
         volts = (rec.vbat[:, None] * rec.duty / 65535.0)[w].mean(axis=1)
         peaks[rec.controller].append(float(np.nanmax(volts)))
@@ -267,7 +272,7 @@ def test_the_real_flights_show_where_the_firmware_caps_the_thrust(flight_log):
     assert np.median(peaks["mellinger"]) >= V_AT_THRUST_MAX + 0.1, peaks["mellinger"]
 
 
-def test_the_estimate_error_is_fitted_on_the_training_flights_and_flown(flight_log, tmp_path):
+def test_the_estimate_error_is_fitted_on_the_training_flights_and_flown(split_records, tmp_path):
     """The on-board estimate against Vicon (``calibration.estimator``): on the training
     flights 2.2 / 2.0 / 0.95 cm per axis, correlated over 0.47 s; on the held-out ones 1.8 /
     1.8 / 0.94 cm over 0.28 s. Bounds: x, y 1.2-3 cm, z 0.5-1.5 cm, 0.15-1 s, and the two
@@ -275,11 +280,9 @@ def test_the_estimate_error_is_fitted_on_the_training_flights_and_flown(flight_l
     scenario per setup flies it alone and every drawn one with it."""
     from quadlab.control.calibration import fit_thrust, read_vehicle, to_vehicle_file
     from quadlab.control.calibration.estimator import fit_estimate_error, with_estimate_error
-    from quadlab.control.flightlogs import read_usable
     from quadlab.control.scenarios import ScenarioSpec
 
-    train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
-    tr, te = read_usable(train)[0], read_usable(test)[0]
+    tr, te = split_records
     fits = [fit_estimate_error(r) for r in (tr, te)]
     for f in fits:
         assert all(0.012 <= x <= 0.03 for x in f.std[:2]) and 0.005 <= f.std[2] <= 0.015, f
