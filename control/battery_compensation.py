@@ -152,6 +152,15 @@ def compensated_thrust(
     return np.array(out[0] if c.ndim == 1 else out).reshape(c.shape)
 
 
+def full_speed(rotor_max: float, vbat: float) -> tuple[float, float]:
+    """(N per motor, duty) for a drone of the firmware's own curve whose rotors make at most
+    ``rotor_max`` N: the most one motor makes through the stage on a battery at ``vbat`` V
+    (its rotors' full thrust, or full duty if that is less) and the duty it takes there
+    (1 or less): where the cap applies."""
+    v = min(_voltage(rotor_max), vbat)
+    return ((_C3 * v + _C2) * v + _C1) * v + _C0, v / vbat
+
+
 def compensated_ceiling(
     vbat: float, cubic: tuple[float, ...] = FIRMWARE_CUBIC, *, collective_capped: bool = True
 ) -> float:

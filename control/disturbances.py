@@ -8,6 +8,14 @@ import numpy as np
 from quadlab.control.errors import ControlError
 
 
+def check_estimate_error(std: object, where: str) -> None:
+    """ControlError naming ``where`` unless ``std`` is 3 deviations in [0, 1) m (the
+    estimate error's, per axis: ``Disturbances``, ``ScenarioSpec``, the vehicle file)."""
+    ok = isinstance(std, (tuple, list)) and len(std) == 3
+    if not (ok and all(np.isfinite(x) and 0 <= x < 1 for x in std)):
+        raise ControlError(f"{where}: expected 3 numbers in [0, 1) m, got {std!r}")
+
+
 @dataclass(frozen=True)
 class Disturbances:
     """What the simulated world does to the vehicle (defaults: nothing).
@@ -67,11 +75,7 @@ class Disturbances:
                 raise ControlError(f"disturbances.{f} must be a finite number >= 0, got {v}")
         if not (np.isfinite(self.gust_time_constant) and self.gust_time_constant > 0):
             raise ControlError("disturbances.gust_time_constant must be > 0 s")
-        e = self.estimate_error
-        if len(e) != 3 or not all(np.isfinite(x) and 0 <= x < 1 for x in e):
-            raise ControlError(
-                f"disturbances.estimate_error: expected 3 numbers in [0, 1) m, got {e!r}"
-            )
+        check_estimate_error(self.estimate_error, "disturbances.estimate_error")
         if not (np.isfinite(self.estimate_error_time) and self.estimate_error_time > 0):
             raise ControlError("disturbances.estimate_error_time must be > 0 s")
 

@@ -31,7 +31,7 @@ from quadlab.control import _kernels as K
 from quadlab.control.battery_compensation import (
     FIRMWARE_CUBIC,
     compensated_thrust,
-    firmware_voltage,
+    full_speed,
 )
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
@@ -193,7 +193,6 @@ def replay(
         if rec.estimate_velocity is not None:
             err[:, 3:6] = _hold(rec.t, rec.estimate_velocity - rec.velocity, t)
     k_warm = _warm_up(fc, rec, yaw) if warm_up else 0
-    v_top = float(firmware_voltage(body.max_thrust / 4.0))
     states = np.empty((len(t), 17))
     thrusts = np.zeros((len(t), 4))
     states[0] = s
@@ -211,8 +210,8 @@ def replay(
             fc.set_state(K.measured(states, k, 0, err[k]))
             cmd = fc.step(tick)
             vk = float(vb[k])
-            if vehicle is None:  # full duty where the rotors reach full speed
-                f = compensated_thrust(cmd, vk, full=min(1.0, v_top / vk))
+            if vehicle is None:  # the cap where the rotors reach full speed
+                f = compensated_thrust(cmd, vk, full=full_speed(body.max_thrust / 4.0, vk)[1])
             else:
                 f = vehicle.rotor_thrust(cmd, vk)
         thrusts[k] = f

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control.batch import simulate_batch
-from quadlab.control.disturbances import Disturbances
+from quadlab.control.disturbances import Disturbances, check_estimate_error
 from quadlab.control.errors import ControlError
 from quadlab.control.flight_setup import FlightSetup, Link
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
@@ -182,9 +182,7 @@ class ScenarioSpec:
                 raise ControlError(f"scenarios.{f}: expected a number in [0, 1), got {v}")
         if not (isinstance(self.samples, int) and self.samples >= 0):
             raise ControlError(f"scenarios.samples: expected an integer >= 0, got {self.samples}")
-        e = self.estimate_error
-        if len(e) != 3 or not all(np.isfinite(x) and 0 <= x < 1 for x in e):
-            raise ControlError(f"scenarios.estimate_error: expected 3 numbers in [0, 1) m, got {e}")
+        check_estimate_error(self.estimate_error, "scenarios.estimate_error")
         if not (np.isfinite(self.estimate_error_time) and 0 < self.estimate_error_time <= 60):
             raise ControlError(
                 "scenarios.estimate_error_time: expected a number in (0, 60] s, got "

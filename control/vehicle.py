@@ -22,7 +22,7 @@ from quadlab.control.battery_compensation import (
     THRUST_MIN,
     compensated_ceiling,
     compensated_thrust,
-    firmware_voltage,
+    full_speed,
 )
 from quadlab.control.errors import ControlError
 
@@ -148,8 +148,7 @@ class VehicleParams:
         """(N per motor, duty): without ``motor_cubic``, the most one motor makes through
         the firmware's stage (its rotor model's full thrust, or full duty on the battery if
         that is less) and the duty it takes (1 or less); computed once per vehicle."""
-        top = min(self.max_thrust / 4.0, compensated_ceiling(self.battery, collective_capped=False))
-        return top, float(firmware_voltage(top)) / self.battery
+        return full_speed(self.max_thrust / 4.0, self.battery)
 
     def firmware_ceiling(self, collective_capped: bool = True) -> float:
         """N: the most collective thrust a firmware loop gets of this drone on its battery,

@@ -15,7 +15,7 @@ keeps the log's timing, the conservative reading.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from quadlab.control.calibration.vehicle_file import VehicleFile
@@ -73,8 +73,6 @@ def fit_estimate_error(records: list[FlightRecord]) -> EstimateErrorFit:
 def with_estimate_error(vfile: VehicleFile, records: list[FlightRecord]) -> VehicleFile:
     """``vfile`` with the estimate error fitted on ``records`` (its scenario set then flies
     it: ``VehicleFile.scenario_spreads``); unchanged when no flight has an estimate."""
-    from dataclasses import replace
-
     try:
         fit = fit_estimate_error(records)
     except FlightLogError:

@@ -18,6 +18,7 @@ A key outside these (a typo) or an impossible value is refused naming the key.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +29,7 @@ from quadlab.control.battery_compensation import (
     NOMINAL_BATTERY,
     compensated_thrust,
 )
+from quadlab.control.disturbances import check_estimate_error
 from quadlab.control.errors import ControlError
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams, load_vehicle
 
@@ -163,6 +165,19 @@ def _numbers(v: Any, n: int | None, where: str) -> tuple[float, ...]:
     return tuple(out)
 
 
+def _scalar(
+    doc: dict, key: str, kw: dict, ok: Callable[[float], bool], expect: str, source: str
+) -> None:
+    """``kw[key]`` from ``doc[key]`` where present: one finite number for which ``ok``
+    holds, else ControlError naming the file, the key and ``expect``."""
+    if doc.get(key) is None:
+        return
+    x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
+    if not ok(x):
+        raise ControlError(f"{source}: {key}: expected {expect}, got {x!r}")
+    kw[key] = x
+
+
 def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
     """A VehicleFile from a JSON object, every key checked (ControlError naming it)."""
     if not isinstance(doc, dict):
@@ -223,13 +238,14 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
             raise ControlError(f"{source}: residuals: expected a JSON object")
         kw["residuals"] = doc["residuals"]
     for key, (lo, hi) in REFINED_RANGES.items():
-        if doc.get(key) is not None:
-            x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
-            if not lo < x <= hi:
-                raise ControlError(
-                    f"{source}: {key}: expected a number in ({lo:g}, {hi:g}], got {x!r}"
-                )
-            kw[key] = x
+        _scalar(
+            doc,
+            key,
+            kw,
+            lambda x, lo=lo, hi=hi: lo < x <= hi,
+            f"a number in ({lo:g}, {hi:g}]",
+            source,
+        )
     if doc.get("refined_std") is not None:
         std = doc["refined_std"]
         if not isinstance(std, dict) or set(std) - set(REFINED_RANGES):
@@ -241,23 +257,17 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
         }
     if doc.get("estimate_error") is not None:
         e = _numbers(doc["estimate_error"], 3, f"{source}: estimate_error")
-        if not all(0 <= x < 1 for x in e):
-            raise ControlError(f"{source}: estimate_error: expected 3 numbers in [0, 1) m, got {e}")
+        check_estimate_error(e, f"{source}: estimate_error")
         kw["estimate_error"] = e
-    if doc.get("mellinger_mass_thrust") is not None:
-        x = _numbers([doc["mellinger_mass_thrust"]], 1, f"{source}: mellinger_mass_thrust")[0]
-        if not 1e4 <= x <= 1e6:
-            raise ControlError(
-                f"{source}: mellinger_mass_thrust: expected counts per N in [1e4, 1e6], got {x!r}"
-            )
-        kw["mellinger_mass_thrust"] = x
-    if doc.get("estimate_error_time") is not None:
-        x = _numbers([doc["estimate_error_time"]], 1, f"{source}: estimate_error_time")[0]
-        if not 0 < x <= 60:
-            raise ControlError(
-                f"{source}: estimate_error_time: expected a number in (0, 60] s, got {x!r}"
-            )
-        kw["estimate_error_time"] = x
+    _scalar(
+        doc,
+        "mellinger_mass_thrust",
+        kw,
+        lambda x: 1e4 <= x <= 1e6,
+        "counts per N in [1e4, 1e6]",
+        source,
+    )
+    _scalar(doc, "estimate_error_time", kw, lambda x: 0 < x <= 60, "a number in (0, 60] s", source)
     return VehicleFile(**kw)
 
 
