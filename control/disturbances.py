@@ -7,6 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from quadlab.control.errors import ControlError
 
+ESTIMATE_ERROR_TIME_MAX = 60.0
+"""Longest correlation time of the estimate error accepted anywhere, s."""
+
 
 def check_estimate_error(std: object, where: str) -> None:
     """ControlError naming ``where`` unless ``std`` is 3 deviations in [0, 1) m (the
@@ -14,6 +17,15 @@ def check_estimate_error(std: object, where: str) -> None:
     ok = isinstance(std, (tuple, list)) and len(std) == 3
     if not (ok and all(np.isfinite(x) and 0 <= x < 1 for x in std)):
         raise ControlError(f"{where}: expected 3 numbers in [0, 1) m, got {std!r}")
+
+
+def check_estimate_error_time(time: object, where: str) -> None:
+    """ControlError naming ``where`` unless ``time`` is a correlation time in (0, 60] s."""
+    ok = isinstance(time, (int, float)) and not isinstance(time, bool)
+    if not (ok and np.isfinite(time) and 0 < time <= ESTIMATE_ERROR_TIME_MAX):
+        raise ControlError(
+            f"{where}: expected a number in (0, {ESTIMATE_ERROR_TIME_MAX:g}] s, got {time!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -76,8 +88,7 @@ class Disturbances:
         if not (np.isfinite(self.gust_time_constant) and self.gust_time_constant > 0):
             raise ControlError("disturbances.gust_time_constant must be > 0 s")
         check_estimate_error(self.estimate_error, "disturbances.estimate_error")
-        if not (np.isfinite(self.estimate_error_time) and self.estimate_error_time > 0):
-            raise ControlError("disturbances.estimate_error_time must be > 0 s")
+        check_estimate_error_time(self.estimate_error_time, "disturbances.estimate_error_time")
 
     def wind_series(self, n: int, dt: float) -> np.ndarray:
         """(n, 3) wind velocity per control period, m/s."""

@@ -24,11 +24,38 @@ from typing import Any
 
 import numpy as np
 from quadlab.control.batch import simulate_batch
-from quadlab.control.disturbances import Disturbances, check_estimate_error
+from quadlab.control.disturbances import (
+    Disturbances,
+    check_estimate_error,
+    check_estimate_error_time,
+)
 from quadlab.control.errors import ControlError
 from quadlab.control.flight_setup import FlightSetup, Link
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 from quadlab.maps import World
+
+MAX_TRACKING_SCALE = 5.0
+"""Largest tracking scale accepted anywhere: a model five times too good is no model."""
+
+
+def check_tracking_scale(scale: object, where: str) -> None:
+    """ControlError naming ``where`` unless ``scale`` is a number in [1, MAX_TRACKING_SCALE]
+    (``ScenarioSpec.tracking_scale``, the vehicle file's)."""
+    ok = isinstance(scale, (int, float)) and not isinstance(scale, bool)
+    if not (ok and np.isfinite(scale) and 1.0 <= scale <= MAX_TRACKING_SCALE):
+        raise ControlError(
+            f"{where}: expected a number in [1, {MAX_TRACKING_SCALE:g}], got {scale!r}"
+        )
+
+
+def judged_positions(positions: np.ndarray, reference: np.ndarray, scale: float) -> np.ndarray:
+    """(N, 3) m: the flown ``positions`` (N, 3) with their deviation from the time-matched
+    ``reference`` positions (N, 3) scaled by ``scale`` (``ScenarioSpec.tracking_scale``):
+    where the real drone would be if its tracking error were ``scale`` times the
+    simulated one."""
+    if scale == 1.0:
+        return positions
+    return reference + scale * (positions - reference)
 
 
 @dataclass(frozen=True)
@@ -148,6 +175,10 @@ class ScenarioSpec:
             slowly varying error (``Disturbances.estimate_error``), flown alone once per
             setup and in every drawn scenario; none by default, a calibrated vehicle's
             from its flights (``calibration.VehicleFile.scenario_spreads``).
+        tracking_scale: >= 1, the factor by which the real drone's tracking error may
+            exceed the simulated one (``calibration.tracking``): every flight is judged at
+            reference + tracking_scale x (flown - reference), time-matched; 1 by default, a
+            calibrated vehicle's from its flights' replays.
         samples: drawn scenarios per setup; seed: their seed.
     """
 
@@ -161,6 +192,7 @@ class ScenarioSpec:
     position_noise: float = 0.002
     estimate_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     estimate_error_time: float = 0.5
+    tracking_scale: float = 1.0
     samples: int = 4
     seed: int = 0
 
@@ -183,11 +215,8 @@ class ScenarioSpec:
         if not (isinstance(self.samples, int) and self.samples >= 0):
             raise ControlError(f"scenarios.samples: expected an integer >= 0, got {self.samples}")
         check_estimate_error(self.estimate_error, "scenarios.estimate_error")
-        if not (np.isfinite(self.estimate_error_time) and 0 < self.estimate_error_time <= 60):
-            raise ControlError(
-                "scenarios.estimate_error_time: expected a number in (0, 60] s, got "
-                f"{self.estimate_error_time}"
-            )
+        check_estimate_error_time(self.estimate_error_time, "scenarios.estimate_error_time")
+        check_tracking_scale(self.tracking_scale, "scenarios.tracking_scale")
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready fields (``from_dict`` reads them back)."""
@@ -539,15 +568,19 @@ def certify(
         if refused and onboard(s):
             return ScenarioResult(s, NOT_UPLOADABLE, np.nan, np.nan, True, False, reason=refused)
         log = next(logs)
+        flown, clearance = log.positions, log.min_clearance
+        if spec.tracking_scale != 1.0 and len(flown):
+            flown = judged_positions(flown, log.reference[:, 0:3], spec.tracking_scale)
+            clearance = min(clearance, world.path_clearance(flown)) if len(flown) > 1 else clearance
         return ScenarioResult(
             s,
             log.status,
             log.flight_time,
-            log.min_clearance,
-            bool(np.all(world.contains(log.positions))),
+            clearance,
+            bool(np.all(world.contains(flown))),
             reached(log),
             log.t,
-            log.positions,
+            flown,
         )
 
     results = [result(s) for s in scen]

@@ -224,8 +224,8 @@ def flight_ready_trajectory(
             against the firmware's thrust ceiling when the set flies a firmware loop).
         spec: the ScenarioSpec (default: ``ScenarioSpec()``, the lab's loops).
         budget: the starting TrackingBudget (default: the calibrated budget of the set's
-            first setup, ``control.budgets.budget_for``; the rounds tighten it where any
-            setup's flights fall short).
+            first setup, ``control.budgets.budget_for``, times the set's
+            ``tracking_scale``; the rounds tighten it where any setup's flights fall short).
         method: planner of the guide path; plan_options: passed to it.
         rounds: most optimise-and-certify rounds.
         refinements: most rounds spent loosening a tightened budget that keeps more than
@@ -253,7 +253,7 @@ def flight_ready_trajectory(
         plan_options = {**plan_options, "goal": hover_goal(world, asked, margin, spec)}
     p, joins, boxes = corridor_for(world, margin, method, **plan_options)
     start, goal = p.path[0], p.path[-1]  # the planner's exact endpoints
-    bud = budget or budget_for(spec.setups[:1])
+    bud = budget or budget_for(spec.setups[:1]).scaled(spec.tracking_scale)
     history: list[Round] = []
     guide_time = p.planning_time
     corridor_time = time.perf_counter() - t0 - guide_time

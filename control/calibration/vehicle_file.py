@@ -11,7 +11,9 @@ default body's) and ``refined_std`` what the replay refinement adds (``refine``)
 ``estimate_error`` (m per axis) and ``estimate_error_time`` (s) the on-board estimate's
 error (``estimator``); ``mellinger_mass_thrust`` (counts per N) the drone's
 ``ctrlMel.massThrust`` where the lab has set it (``quadlab calibrate`` prints the value
-that makes this drone hover on its setpoint; absent: the firmware's default).
+that makes this drone hover on its setpoint; absent: the firmware's default);
+``tracking_scale`` (>= 1) how much larger the real flights' tracking error was than their
+replays' (``tracking``), flown by the scenario set.
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -29,8 +31,9 @@ from quadlab.control.battery_compensation import (
     NOMINAL_BATTERY,
     compensated_thrust,
 )
-from quadlab.control.disturbances import check_estimate_error
+from quadlab.control.disturbances import check_estimate_error, check_estimate_error_time
 from quadlab.control.errors import ControlError
+from quadlab.control.scenarios import check_tracking_scale
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams, load_vehicle
 
 FORMAT = "quadlab-vehicle-1"
@@ -64,6 +67,7 @@ class VehicleFile:
     estimate_error: tuple[float, float, float] | None = None
     estimate_error_time: float | None = None
     mellinger_mass_thrust: float | None = None
+    tracking_scale: float | None = None
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
@@ -131,7 +135,9 @@ class VehicleFile:
         defaults. A replay refinement (``calibration.refine``) that fitted the motor time
         constant sets its range, the fit +- twice its standard deviation (at least 5 ms
         either side); the on-board estimate's error fitted on the flights
-        (``estimator``) is flown as ``estimate_error``. Empty without any of these."""
+        (``estimator``) is flown as ``estimate_error``, and the real flights' tracking
+        error against their replays' (``tracking``) as ``tracking_scale``. Empty without
+        any of these."""
         out: dict[str, Any] = {}
         if self.thrust_spread is not None:
             out["thrust_error"] = 2.0 * self.thrust_spread
@@ -143,6 +149,8 @@ class VehicleFile:
             out["estimate_error"] = tuple(self.estimate_error)
             if self.estimate_error_time is not None:
                 out["estimate_error_time"] = self.estimate_error_time
+        if self.tracking_scale is not None:
+            out["tracking_scale"] = self.tracking_scale
         return out
 
     def as_dict(self) -> dict[str, Any]:
@@ -175,6 +183,18 @@ def _scalar(
     x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
     if not ok(x):
         raise ControlError(f"{source}: {key}: expected {expect}, got {x!r}")
+    kw[key] = x
+
+
+def _checked(
+    doc: dict, key: str, kw: dict, check: Callable[[float, str], None], source: str
+) -> None:
+    """``kw[key]`` from ``doc[key]`` where present: one finite number that ``check``
+    (a ``check_*`` function shared with the scenario set) accepts, naming the file and key."""
+    if doc.get(key) is None:
+        return
+    x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
+    check(x, f"{source}: {key}")
     kw[key] = x
 
 
@@ -267,7 +287,8 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
         "counts per N in [1e4, 1e6]",
         source,
     )
-    _scalar(doc, "estimate_error_time", kw, lambda x: 0 < x <= 60, "a number in (0, 60] s", source)
+    _checked(doc, "estimate_error_time", kw, check_estimate_error_time, source)
+    _checked(doc, "tracking_scale", kw, check_tracking_scale, source)
     return VehicleFile(**kw)
 
 

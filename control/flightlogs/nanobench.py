@@ -104,6 +104,30 @@ def stem(path: str | Path) -> str:
     return Path(path).name.split(".csv")[0]
 
 
+def recording(path: str | Path) -> str:
+    """The name of the flight a NanoBench file holds: its stem, or for a file of ``TWINS``
+    its prefixed twin's (two files of one flight give the same name)."""
+    name = stem(path)
+    return TWINS.get(name, name)
+
+
+def repeats(paths: list[str | Path], besides: list[str | Path] = ()) -> dict[str, str]:
+    """{path: why it is left out} for each of ``paths`` that holds a flight already given:
+    by a file of ``besides`` (e.g. a held-out flight also trained on), or by another of
+    ``paths`` (of two files of one flight the prefixed one is kept). Paths as given, str."""
+    seen = {recording(p): str(p) for p in besides}
+    kept: dict[str, str] = {}
+    for p in sorted(paths, key=lambda p: stem(p) in TWINS):  # prefixed files first
+        kept.setdefault(recording(p), str(p))
+    out: dict[str, str] = {}
+    for p in paths:
+        name = recording(p)
+        other = seen.get(name) or kept[name]
+        if other != str(p):
+            out[str(p)] = f"{p}: the same recording as {other} (left out, not counted twice)"
+    return out
+
+
 def _controller(path: Path) -> tuple[str, str]:
     name = stem(path)
     twin = TWINS.get(name)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from quadlab.control.errors import FlightLogError
-from quadlab.control.flightlogs.nanobench import read_nanobench
+from quadlab.control.flightlogs.nanobench import read_nanobench, repeats
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.flightlogs.usdlog import MAGIC, read_usdlog
 
@@ -29,16 +29,25 @@ def read_log(path: str | Path) -> FlightRecord:
 
 
 def read_usable(
-    paths: list[str | Path], needs: tuple[str, ...] = ("position", "duty", "vbat")
+    paths: list[str | Path],
+    needs: tuple[str, ...] = ("position", "duty", "vbat"),
+    besides: list[str | Path] = (),
 ) -> tuple[list[FlightRecord], list[str]]:
     """(records, left out): the flights of ``paths`` that hold the signals ``needs``
     (FlightRecord field names), and for each other one why it was left out (it never flew,
-    or lacks a signal). A path that does not exist, or is not a flight log, still raises."""
+    lacks a signal, or repeats a flight: a second file of one NanoBench recording, or one
+    that ``besides`` already holds; ``nanobench.repeats``). A path that does not exist, or
+    is not a flight log, still raises."""
     out: list[FlightRecord] = []
     skipped: list[str] = []
-    for p in paths:
+    for p in [*paths, *besides]:
         if not Path(p).is_file():
             raise FlightLogError(f"{p}: no such file")
+    repeated = repeats(list(paths), list(besides))
+    for p in paths:
+        if str(p) in repeated:
+            skipped.append(repeated[str(p)])
+            continue
         try:
             rec = read_log(p)
         except FlightLogError as exc:

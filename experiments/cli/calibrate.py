@@ -5,9 +5,14 @@ First the equation-error fit of the steady thrust curve: the firmware's cubic in
 duty / 65535, scaled and offset, against the motion-capture vertical acceleration
 (``calibration.thrust``). With ``--refine``, then the simulation-error refinement of the
 motor lag, inertia and rotor drag on closed-loop replays of the training flights
-(``calibration.refine``). It reports the parameters with their spread, each flight's
-residual, and the held-out flights' against the training ones. A log that cannot be used
-(no airborne phase, no motion capture) is named and left out; none usable is bad input.
+(``calibration.refine``). Then, unless ``--no-tracking`` (and where the firmware bindings
+are installed), each flight replayed once more to compare its real tracking error with the
+simulated one (``calibration.tracking``: the scenario set's ``tracking_scale``). It reports
+the parameters with their spread, each flight's residual, and the held-out flights' against
+the training ones. A log that cannot be used
+(no airborne phase, no motion capture), or that repeats a flight already given (the shared
+set's unprefixed twins, or a held-out flight also trained on), is named and left out; none
+usable is bad input.
 """
 
 from __future__ import annotations
@@ -41,6 +46,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="then fit the motor lag, inertia and rotor drag to closed-loop replays of the "
         "training flights (needs the firmware bindings; minutes)",
     )
+    p.add_argument(
+        "--no-tracking",
+        action="store_true",
+        help="skip replaying the flights to measure how much larger the real tracking "
+        "error is than the simulated one (the scenario set's tracking_scale; it needs the "
+        "firmware bindings and is skipped, with a message, without them)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_calibrate)
 
@@ -53,7 +65,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     from quadlab.control.flightlogs import read_usable
 
     train, skipped = read_usable(args.logs)
-    test, skipped_test = read_usable(args.holdout)
+    test, skipped_test = read_usable(args.holdout, besides=args.logs)
     for line in skipped + skipped_test:
         print(f"quadlab: left out: {line}", file=sys.stderr)
     if not train:
@@ -66,6 +78,11 @@ def _calibrate(args: argparse.Namespace) -> int:
 
         replay_fit = refine(veh, train, test)
         veh, refined = replay_fit.apply(veh), summary(replay_fit)
+    tracking = None if args.no_tracking else _tracking(veh, train, test)
+    if tracking is not None:
+        from quadlab.control.calibration.tracking import summary as tracking_summary
+
+        veh, tracking = tracking.apply(veh), tracking_summary(tracking)
     veh.write(args.out)
     doc = {
         "out": args.out,
@@ -74,6 +91,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         "scale_std": fit.scale_std.tolist(),
         "left_out": skipped + skipped_test,
         "refine": refined,
+        "tracking": tracking,
         "mellinger_hover_mass_thrust": _mellinger_hover(veh),
     }
     if args.json:
@@ -112,7 +130,34 @@ def _calibrate(args: argparse.Namespace) -> int:
                 f"on the training flights"
                 + (f", {judged:.3f} m on the held-out ones" if judged is not None else "")
             )
+        if tracking is not None:
+            held = (
+                f"; held out up to {tracking['held_out_max']:.2f}"
+                + ("" if tracking["covers_held_out"] else " (not covered)")
+                if tracking["held_out_max"] is not None
+                else ""
+            )
+            print(
+                f"tracking: the real flights' RMS tracking error is up to "
+                f"{tracking['train_max']:.2f}x their replays' on the training flights{held}: "
+                f"the scenario set judges each flight at {tracking['scale']:.2f}x its "
+                "simulated deviation"
+            )
     return 0
+
+
+def _tracking(veh, train, test):
+    """The tracking scale's fit (``calibration.tracking``), or None with a message when the
+    firmware bindings are not installed."""
+    from quadlab.control.calibration.tracking import fit_tracking_scale
+    from quadlab.control.firmware import FirmwareMissing, firmware_module
+
+    try:
+        firmware_module()
+    except FirmwareMissing as exc:  # its message names the install
+        print(f"quadlab: tracking scale not fitted: {exc}", file=sys.stderr)
+        return None
+    return fit_tracking_scale(veh, train, test)
 
 
 def _mellinger_hover(veh) -> float | None:

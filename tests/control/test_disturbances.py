@@ -128,3 +128,21 @@ def test_steady_wind_pushes_the_vehicle_downwind(flight):
     log = simulate(tr, disturbances=Disturbances(wind=(1.5, 0.0, 0.0)))
     dx = (log.positions[:, 0] - log.reference[:, 0]).mean()
     assert dx - (calm.positions[:, 0] - calm.reference[:, 0]).mean() > 0.01
+
+
+@pytest.mark.parametrize("time", [0.0, -1.0, 61.0, float("nan"), True])
+def test_the_estimate_errors_time_is_checked_alike_everywhere(time):
+    """The estimate error's correlation time must lie in (0, 60] s in the disturbances, the
+    scenario set and a vehicle file alike, each error naming where the value was."""
+    from quadlab.control.calibration.vehicle_file import vehicle_from_dict
+    from quadlab.control.scenarios import ScenarioSpec
+
+    with pytest.raises(ControlError, match=r"disturbances.estimate_error_time: .*\(0, 60\]"):
+        Disturbances(estimate_error_time=time)
+    with pytest.raises(ControlError, match=r"scenarios.estimate_error_time: .*\(0, 60\]"):
+        ScenarioSpec(estimate_error_time=time)
+    doc = {"mass": 0.03, "thrust_cubic": [0.0, 0.01, 0.0, 0.0], "estimate_error_time": time}
+    finite = isinstance(time, float) and np.isfinite(time)  # else refused as not a number
+    expect = r"\(0, 60\]" if finite else "expected finite numbers"
+    with pytest.raises(ControlError, match=r"v.json: estimate_error_time: .*" + expect):
+        vehicle_from_dict(doc, "v.json")

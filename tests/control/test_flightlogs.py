@@ -176,6 +176,24 @@ def test_no_recording_is_on_both_sides_of_the_split_or_counted_twice(flight_log)
     assert not used & set(TWINS)
 
 
+def test_a_flight_given_twice_is_used_once_and_the_repeat_named():
+    """Of two files of one recording the prefixed one is kept and the other named with it;
+    a flight that ``besides`` (the training flights) holds is left out of the held-out
+    ones under either file name; distinct flights are all kept."""
+    from quadlab.control.flightlogs.nanobench import repeats
+
+    d = "/logs/"
+    plain, twin = d + "B9_trefoil_slow_rep2.csv.gz", d + "mellinger_B9_trefoil_slow_rep1.csv.gz"
+    other = d + "pid_B2_circle_fast_rep1.csv.gz"
+    assert repeats([plain, other, twin]) == {
+        plain: f"{plain}: the same recording as {twin} (left out, not counted twice)"
+    }
+    assert repeats([twin, other]) == {}
+    assert set(repeats([twin], besides=[plain])) == {twin}
+    assert set(repeats([plain, other], besides=[twin])) == {plain}
+    assert repeats([other], besides=[plain, twin]) == {}
+
+
 def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_ones(
     flight_log, tmp_path, capsys
 ):
@@ -191,6 +209,7 @@ def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_o
     train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
     out = tmp_path / "vehicle.json"
     args = ["calibrate", *map(str, train), "--holdout", *map(str, test), "--out", str(out)]
+    args.append("--no-tracking")  # its own test, on fewer flights
     assert main([*args, "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert len(doc["left_out"]) == 2  # the two logs that never took off, named
@@ -352,3 +371,43 @@ def test_the_warmed_up_controller_starts_a_pid_replay_as_the_real_one_did(
     warm = replay(rec, vehicle=calibrated).metrics["position_rmse_m"]
     cold = replay(rec, vehicle=calibrated, warm_up=False).metrics["position_rmse_m"]
     assert warm <= 0.07 and warm <= cold * 2 / 3, (warm, cold)
+
+
+def test_the_tracking_scale_covers_the_real_tracking_error_by_the_simulated_one(
+    flight_log, tmp_path, capsys
+):
+    """``quadlab calibrate`` replays each flight (its controller, the logged battery and
+    estimate error, the calibrated drone) and compares RMS tracking errors: the scale is the
+    largest real / simulated ratio of the training flights, at least 1, and lands in the
+    file, its scenario spreads and the JSON. On these flights the ratios measure 1.18 (the
+    fast oval), 0.99 (slow PID trefoil) and 1.06 (medium Mellinger trefoil); held out the
+    fast star 1.11, covered. Bounds: +-0.08 on each."""
+    pytest.importorskip("cffirmware")
+    from quadlab.control.calibration import read_vehicle
+
+    names = ["B7_oval_fast_rep1", "pid_B9_trefoil_slow_rep1", "mellinger_B9_trefoil_medium_rep1"]
+    train = [str(flight_log(f"{NB}{n}.csv.gz")) for n in names]
+    held = [str(flight_log(NB + "B8_star_fast_rep1.csv.gz"))]
+    out = tmp_path / "v.json"
+    assert main(["calibrate", *train, "--holdout", *held, "--out", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)["tracking"]
+    ratios = doc["train"]
+    assert ratios["B7_oval_fast_rep1"] == pytest.approx(1.18, abs=0.08)
+    assert ratios["pid_B9_trefoil_slow_rep1"] == pytest.approx(0.99, abs=0.08)
+    assert ratios["mellinger_B9_trefoil_medium_rep1"] == pytest.approx(1.06, abs=0.08)
+    assert doc["scale"] == max(1.0, *ratios.values())
+    assert doc["held_out"]["B8_star_fast_rep1"] == pytest.approx(1.11, abs=0.08)
+    assert doc["covers_held_out"] == (doc["held_out_max"] <= doc["scale"])
+    veh = read_vehicle(out)
+    assert veh.tracking_scale == doc["scale"] == veh.scenario_spreads()["tracking_scale"]
+
+
+def test_without_the_firmware_the_calibration_skips_the_tracking_scale_and_says_so(
+    no_firmware, flight_log, tmp_path, capsys
+):
+    log = flight_log(NB + "pid_B9_trefoil_slow_rep1.csv.gz")
+    out = tmp_path / "v.json"
+    assert main(["calibrate", str(log), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "tracking scale not fitted" in err and "pip install ../shared/crazyflie-firmware/" in err
+    assert json.loads(out.read_text())["tracking_scale"] is None

@@ -65,6 +65,8 @@ def test_the_refinement_fits_the_replays_no_worse_and_the_file_carries_it(
         ({"estimate_error": [0.02, 0.02]}, "estimate_error: expected a list of 3 numbers"),
         ({"estimate_error": [0.02, 0.02, 1.5]}, r"estimate_error: expected 3 numbers in \[0, 1\)"),
         ({"estimate_error_time": 0}, r"estimate_error_time: expected a number in \(0, 60\]"),
+        ({"tracking_scale": 0.8}, r"v.json: tracking_scale: expected a number in \[1, 5\]"),
+        ({"tracking_scale": "x"}, r"v.json: tracking_scale: expected finite numbers"),
     ],
 )
 def test_bad_refined_values_are_named(change, words):

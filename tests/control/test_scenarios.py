@@ -4,6 +4,7 @@ factors reach the flight, and the verdict on a safe and an unsafe trajectory."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -186,3 +187,32 @@ def test_setup_lists_parse_as_the_command_line_takes_them():
     assert parse_setups(None) == default_setups()
     assert parse_setups(" None ") == ()
     assert parse_setups("report, onboard:mellinger,,") == ("report", "onboard:mellinger")
+
+
+def test_a_tracking_scale_judges_each_flight_at_that_multiple_of_its_deviation():
+    """With ``tracking_scale`` k every flight is judged at reference + k (flown - reference),
+    time-matched (``judged_positions``): its positions are exactly that, its clearance the
+    exact polyline clearance of them (no more than the flown path's), and the room is
+    judged on them too; k = 1 leaves the flight as flown, and k outside [1, 5] is named."""
+    from quadlab.control.scenarios import judged_positions
+    from quadlab.control.simulator import reference_rows
+
+    w = load_world("window_wall")
+    traj = make_trajectory(w).trajectory
+    spec = ScenarioSpec(setups=("report",), samples=0, mass_error=0.0, thrust_error=0.0)
+    plain = certify(traj, w, spec, processes=1).results[0]
+    k = 3.0
+    scaled = certify(traj, w, replace(spec, tracking_scale=k), processes=1)
+    judged = scaled.results[0]
+    ref = reference_rows(traj, plain.t)[:, 0:3]
+    np.testing.assert_allclose(judged.positions - ref, k * (plain.positions - ref), atol=1e-12)
+    dev = np.linalg.norm(plain.positions - ref, axis=1).max()
+    assert 0.005 < dev < 0.3  # the report loop's time-matched error (measured 0.22 m)
+    expect = min(plain.min_clearance, w.path_clearance(judged.positions))
+    assert judged.min_clearance == pytest.approx(expect, abs=1e-12)
+    assert judged.min_clearance < plain.min_clearance
+    assert judged.inside_room == bool(np.all(w.contains(judged.positions)))
+    assert judged_positions(plain.positions, ref, 1.0) is plain.positions
+    for bad in (0.9, 5.5, float("nan"), True):
+        with pytest.raises(ControlError, match=r"scenarios.tracking_scale: expected a number"):
+            ScenarioSpec(tracking_scale=bad)

@@ -20,7 +20,7 @@ budget has no gain part. Calibrated gains per controller: ``control.budgets``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from quadlab.trajopt.errors import TrajoptError
@@ -67,6 +67,19 @@ class TrackingBudget:
     def scales(self, pieces: int) -> np.ndarray:
         """(pieces,) the per-piece gain factors."""
         return self._per_piece("scale", pieces, 1.0)
+
+    def scaled(self, factor: float) -> TrackingBudget:
+        """The budget of a loop whose error is ``factor`` (>= 1) times this one's: floor,
+        gains and extras times ``factor``, the per-piece scales kept."""
+        if not (isinstance(factor, int | float) and np.isfinite(factor) and factor >= 1):
+            raise TrajoptError(f"budget.scaled: expected a factor >= 1, got {factor!r}")
+        return replace(
+            self,
+            floor=self.floor * factor,
+            jerk_gain=self.jerk_gain * factor,
+            accel_gain=self.accel_gain * factor,
+            extra=tuple(x * factor for x in self.extra),
+        )
 
     def _per_piece(self, name: str, pieces: int, default: float) -> np.ndarray:
         values = getattr(self, name)

@@ -1,0 +1,113 @@
+"""How much larger the real drone's tracking error is than the simulated one: the factor by
+which a certificate scales each simulated flight's deviation from its reference.
+
+Model: on every flight the real RMS tracking error (position minus setpoint, time-matched)
+is at most ``scale`` times the one the simulation makes of the same flight
+(``control.replay``: the logged setpoints, the logged battery and the logged estimate's
+error, the calibrated vehicle). The fit is the least such factor on the training flights,
+at least 1: ``scale = max(1, max_i real_i / sim_i)``; the held-out flights' ratios say
+whether it holds beyond them. ``ScenarioSpec.tracking_scale`` then flies it: each
+scenario's flown positions are judged at reference + scale x (flown - reference), and the
+tracking budget's gains and floor grow by it (``experiments.flight_ready``).
+
+On the shared NanoBench flights (which stream position setpoints without feed-forward,
+so their errors are 0.25-0.7 m of lag that the simulation reproduces) the ratios are
+0.9-1.25: the simulation is right on slow flights and up to a quarter too good on the
+fastest. Needs the firmware bindings (the replay flies the flight's firmware controller).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from quadlab.control.calibration.vehicle_file import VehicleFile
+from quadlab.control.errors import ControlError
+from quadlab.control.flightlogs.record import FlightRecord
+
+
+@dataclass(frozen=True)
+class TrackingFit:
+    """The fitted tracking scale.
+
+    Attributes:
+        scale: >= 1, the least factor covering every training flight's real RMS tracking
+            error by its simulated one.
+        train, held_out: flight name -> real / simulated RMS tracking error.
+    """
+
+    scale: float
+    train: dict[str, float] = field(default_factory=dict)
+    held_out: dict[str, float] = field(default_factory=dict)
+
+    def covers_held_out(self) -> bool:
+        """Whether the scale covers every held-out flight too (True without any)."""
+        return all(r <= self.scale for r in self.held_out.values())
+
+    def apply(self, vfile: VehicleFile) -> VehicleFile:
+        """``vfile`` with ``tracking_scale`` and each flight's ratio in its residuals."""
+        res = dict(vfile.residuals)
+        res["tracking_ratio"] = {"train": self.train, "held_out": self.held_out}
+        return replace(vfile, tracking_scale=self.scale, residuals=res)
+
+
+def _ratio(args: tuple[FlightRecord, VehicleFile]) -> float:
+    from quadlab.control.replay import replay
+
+    rec, vfile = args
+    m = replay(rec, vehicle=vfile, estimate_error=True).metrics
+    real, sim = m["tracking_rms_real_m"], m["tracking_rms_sim_m"]
+    if not (np.isfinite(real) and np.isfinite(sim) and sim > 0) or m["diverged"]:
+        raise ControlError(
+            f"{rec.source}: its replay gives no tracking error to compare (real {real}, "
+            f"simulated {sim} m{', diverged' if m['diverged'] else ''})"
+        )
+    return float(real / sim)
+
+
+def tracking_ratios(
+    vfile: VehicleFile, records: list[FlightRecord], processes: int = 2
+) -> dict[str, float]:
+    """Flight name (its file's stem) -> real / simulated RMS tracking error of its replay
+    with ``vfile``, in ``processes`` worker processes."""
+    jobs = [(r, vfile) for r in records]
+    if processes > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(min(processes, len(jobs))) as pool:
+            ratios = list(pool.map(_ratio, jobs))
+    else:
+        ratios = [_ratio(j) for j in jobs]
+    return {Path(r.source).name.split(".csv")[0]: q for r, q in zip(records, ratios, strict=True)}
+
+
+def fit_tracking_scale(
+    vfile: VehicleFile,
+    train: list[FlightRecord],
+    held_out: list[FlightRecord] = (),
+    processes: int = 2,
+) -> TrackingFit:
+    """The module's fit on ``train``, judged on ``held_out``. ControlError without a
+    training flight or without the firmware bindings (named with the install)."""
+    from quadlab.control.firmware import firmware_module
+
+    if not train:
+        raise ControlError("tracking scale: expected at least one training flight")
+    firmware_module()  # a clear error, naming the install, before any worker starts
+    tr = tracking_ratios(vfile, list(train), processes)
+    ho = tracking_ratios(vfile, list(held_out), processes) if held_out else {}
+    return TrackingFit(max(1.0, max(tr.values())), tr, ho)
+
+
+def summary(fit: TrackingFit) -> dict[str, Any]:
+    """JSON-ready: the scale, each side's ratios and their largest, and whether the scale
+    covers the held-out flights."""
+    return {
+        "scale": fit.scale,
+        "train": fit.train,
+        "held_out": fit.held_out,
+        "train_max": max(fit.train.values()) if fit.train else None,
+        "held_out_max": max(fit.held_out.values()) if fit.held_out else None,
+        "covers_held_out": fit.covers_held_out(),
+    }
