@@ -33,6 +33,7 @@ from quadlab.control.battery_compensation import (
     compensated_thrust,
     full_speed,
 )
+from quadlab.control.cross_track import cross_track
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
 from quadlab.control.flightlogs.record import FlightRecord
@@ -245,7 +246,9 @@ def replay(
 def compare(rec: FlightRecord, res: ReplayResult) -> dict[str, Any]:
     """The replay against the real flight at the log's samples inside the replay window:
     position RMSE and maximum (m), per axis and over the first 10 s, and the RMS tracking
-    error (position minus setpoint), real and simulated (m)."""
+    error (position minus setpoint), real and simulated, and the RMS cross-track error
+    (each position's distance from the nearest setpoint of the window: the path's error,
+    without the lag along it), real and simulated (m)."""
     w = (rec.t >= res.window[0]) & (rec.t <= res.window[1])
     tt = rec.t[w]
     sim = np.column_stack([np.interp(tt, res.t, res.states[:, i]) for i in range(3)])
@@ -265,5 +268,7 @@ def compare(rec: FlightRecord, res: ReplayResult) -> dict[str, Any]:
         "position_rmse_first_10s_m": rms(e[first]),
         "tracking_rms_real_m": rms(real - sp),
         "tracking_rms_sim_m": rms(sim - sp),
+        "cross_track_rms_real_m": rms(cross_track(real, sp)),
+        "cross_track_rms_sim_m": rms(cross_track(sim, sp)),
         "diverged": res.diverged,
     }

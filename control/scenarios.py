@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control.batch import simulate_batch
+from quadlab.control.cross_track import cross_track
 from quadlab.control.disturbances import (
     Disturbances,
     check_estimate_error,
@@ -49,13 +50,13 @@ def check_tracking_scale(scale: object, where: str) -> None:
 
 
 def judged_positions(positions: np.ndarray, reference: np.ndarray, scale: float) -> np.ndarray:
-    """(N, 3) m: the flown ``positions`` (N, 3) with their deviation from the time-matched
-    ``reference`` positions (N, 3) scaled by ``scale`` (``ScenarioSpec.tracking_scale``):
-    where the real drone would be if its tracking error were ``scale`` times the
-    simulated one."""
+    """(N, 3) m: the flown ``positions`` (N, 3) with their cross-track error against the
+    reference path (``reference`` (M, 3), its densely sampled positions; ``cross_track``)
+    scaled by ``scale`` (``ScenarioSpec.tracking_scale``): where the real drone would be
+    if its path were ``scale`` times as far off the reference's as the simulated one."""
     if scale == 1.0:
         return positions
-    return reference + scale * (positions - reference)
+    return positions + (scale - 1.0) * cross_track(positions, reference)
 
 
 @dataclass(frozen=True)
@@ -175,10 +176,11 @@ class ScenarioSpec:
             slowly varying error (``Disturbances.estimate_error``), flown alone once per
             setup and in every drawn scenario; none by default, a calibrated vehicle's
             from its flights (``calibration.VehicleFile.scenario_spreads``).
-        tracking_scale: >= 1, the factor by which the real drone's tracking error may
-            exceed the simulated one (``calibration.tracking``): every flight is judged at
-            reference + tracking_scale x (flown - reference), time-matched; 1 by default, a
-            calibrated vehicle's from its flights' replays.
+        tracking_scale: >= 1, the factor by which the real drone's cross-track error may
+            exceed the simulated one (``calibration.tracking``): every flight is judged
+            with its cross-track error (its distance from the reference path) that many
+            times larger (``judged_positions``); 1 by default, a calibrated vehicle's from
+            its flights' replays.
         samples: drawn scenarios per setup; seed: their seed.
     """
 

@@ -351,9 +351,10 @@ def hover_goal(world: World, goal: object, margin: float, spec: ScenarioSpec) ->
     point straight above or below it that has the room (margin + HOVER_ALLOWANCE on the
     whole vertical range of the set's hovers, or the margin alone where no point has more)
     and keeps every hover within GOAL_TOLERANCE of ``goal``
-    (``planners.endpoints.hover_point``). maze_2022_2's goal is 0.301 m above a block: the
-    report's controller with 5 % less thrust hovers 5.8 cm below its setpoint, so it ends
-    1.2 cm higher.
+    (``planners.endpoints.hover_point``); the hovers' offsets times the set's
+    ``tracking_scale``, as the set judges them. maze_2022_2's goal is 0.301 m above a
+    block: the report's controller with 5 % less thrust hovers 5.8 cm below its setpoint, so
+    it ends 1.2 cm higher.
 
     Raises:
         NotFlightReadyError: no such point keeps even the margin (the set's hovers there
@@ -362,7 +363,9 @@ def hover_goal(world: World, goal: object, margin: float, spec: ScenarioSpec) ->
     g = np.asarray(goal, dtype=float)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         return g  # the planner names the bad goal
-    below, above = hover_range(spec.scenarios())
+    # the set judges every flight's offset from its path (a hover's from the goal) that
+    # many times larger (``ScenarioSpec.tracking_scale``)
+    below, above = (spec.tracking_scale * h for h in hover_range(spec.scenarios()))
     reach = GOAL_TOLERANCE - max(below, above)
     for need in (margin + HOVER_ALLOWANCE, margin):
         p = hover_point(world, g, need, below, above, reach)

@@ -1,19 +1,23 @@
-"""How much larger the real drone's tracking error is than the simulated one: the factor by
-which a certificate scales each simulated flight's deviation from its reference.
+"""How much farther off its path the real drone flies than the simulated one: the factor by
+which a certificate scales each simulated flight's cross-track error.
 
-Model: on every flight the real RMS tracking error (position minus setpoint, time-matched)
-is at most ``scale`` times the one the simulation makes of the same flight
-(``control.replay``: the logged setpoints, the logged battery and the logged estimate's
-error, the calibrated vehicle). The fit is the least such factor on the training flights,
-at least 1: ``scale = max(1, max_i real_i / sim_i)``; the held-out flights' ratios say
-whether it holds beyond them. ``ScenarioSpec.tracking_scale`` then flies it: each
-scenario's flown positions are judged at reference + scale x (flown - reference), and the
-tracking budget's gains and floor grow by it (``experiments.flight_ready``).
+Model: on every flight the real RMS cross-track error (each position's distance from the
+nearest setpoint: how far off the path, not how far behind on it, the part of a tracking
+error that costs clearance; ``control.cross_track``) is at most ``scale`` times the one the
+simulation makes of the same flight (``control.replay``: the logged setpoints, the logged
+battery and the logged estimate's error, the calibrated vehicle). The fit is the least
+such factor on the training flights, at least 1: ``scale = max(1, max_i real_i / sim_i)``;
+the held-out flights' ratios say whether it holds beyond them.
+``ScenarioSpec.tracking_scale`` then flies it: each scenario's flight is judged with its
+cross-track error that many times larger (``scenarios.judged_positions``), and the tracking
+budget's gains and floor grow by it (``experiments.flight_ready``).
 
-On the shared NanoBench flights (which stream position setpoints without feed-forward,
-so their errors are 0.25-0.7 m of lag that the simulation reproduces) the ratios are
-0.9-1.25: the simulation is right on slow flights and up to a quarter too good on the
-fastest. Needs the firmware bindings (the replay flies the flight's firmware controller).
+On the official split's training flights (NanoBench streams position setpoints without
+feed-forward; 6-17 cm RMS cross-track) the ratios are 0.64-1.18, median 1.02; held out
+0.58-1.68, median 1.02: the simulation is right on most flights, up to a fifth too good on
+the fast helix and a quarter on the fast figure-8, and the linear ramp (a 3.1 V battery,
+one motor at full duty on take-off) is 1.68. Needs the firmware bindings (the replay flies
+the flight's firmware controller).
 """
 
 from __future__ import annotations
@@ -34,9 +38,9 @@ class TrackingFit:
     """The fitted tracking scale.
 
     Attributes:
-        scale: >= 1, the least factor covering every training flight's real RMS tracking
-            error by its simulated one.
-        train, held_out: flight name -> real / simulated RMS tracking error.
+        scale: >= 1, the least factor covering every training flight's real RMS
+            cross-track error by its simulated one.
+        train, held_out: flight name -> real / simulated RMS cross-track error.
     """
 
     scale: float
@@ -59,10 +63,10 @@ def _ratio(args: tuple[FlightRecord, VehicleFile]) -> float:
 
     rec, vfile = args
     m = replay(rec, vehicle=vfile, estimate_error=True).metrics
-    real, sim = m["tracking_rms_real_m"], m["tracking_rms_sim_m"]
+    real, sim = m["cross_track_rms_real_m"], m["cross_track_rms_sim_m"]
     if not (np.isfinite(real) and np.isfinite(sim) and sim > 0) or m["diverged"]:
         raise ControlError(
-            f"{rec.source}: its replay gives no tracking error to compare (real {real}, "
+            f"{rec.source}: its replay gives no cross-track error to compare (real {real}, "
             f"simulated {sim} m{', diverged' if m['diverged'] else ''})"
         )
     return float(real / sim)
@@ -71,8 +75,8 @@ def _ratio(args: tuple[FlightRecord, VehicleFile]) -> float:
 def tracking_ratios(
     vfile: VehicleFile, records: list[FlightRecord], processes: int = 2
 ) -> dict[str, float]:
-    """Flight name (its file's stem) -> real / simulated RMS tracking error of its replay
-    with ``vfile``, in ``processes`` worker processes."""
+    """Flight name (its file's stem) -> real / simulated RMS cross-track error of its
+    replay with ``vfile``, in ``processes`` worker processes."""
     jobs = [(r, vfile) for r in records]
     if processes > 1 and len(jobs) > 1:
         with ProcessPoolExecutor(min(processes, len(jobs))) as pool:

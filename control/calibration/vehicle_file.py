@@ -12,8 +12,8 @@ default body's) and ``refined_std`` what the replay refinement adds (``refine``)
 error (``estimator``); ``mellinger_mass_thrust`` (counts per N) the drone's
 ``ctrlMel.massThrust`` where the lab has set it (``quadlab calibrate`` prints the value
 that makes this drone hover on its setpoint; absent: the firmware's default);
-``tracking_scale`` (>= 1) how much larger the real flights' tracking error was than their
-replays' (``tracking``), flown by the scenario set.
+``tracking_scale`` (>= 1) how much larger the real flights' cross-track error was than
+their replays' (``tracking``), flown by the scenario set.
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 

@@ -6,7 +6,7 @@ duty / 65535, scaled and offset, against the motion-capture vertical acceleratio
 (``calibration.thrust``). With ``--refine``, then the simulation-error refinement of the
 motor lag, inertia and rotor drag on closed-loop replays of the training flights
 (``calibration.refine``). Then, unless ``--no-tracking`` (and where the firmware bindings
-are installed), each flight replayed once more to compare its real tracking error with the
+are installed), each flight replayed once more to compare its real cross-track error with the
 simulated one (``calibration.tracking``: the scenario set's ``tracking_scale``). It reports
 the parameters with their spread, each flight's residual, and the held-out flights' against
 the training ones. A log that cannot be used
@@ -49,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-tracking",
         action="store_true",
-        help="skip replaying the flights to measure how much larger the real tracking "
+        help="skip replaying the flights to measure how much larger the real cross-track "
         "error is than the simulated one (the scenario set's tracking_scale; it needs the "
         "firmware bindings and is skipped, with a message, without them)",
     )
@@ -138,10 +138,10 @@ def _calibrate(args: argparse.Namespace) -> int:
                 else ""
             )
             print(
-                f"tracking: the real flights' RMS tracking error is up to "
+                f"tracking: the real flights' RMS cross-track error is up to "
                 f"{tracking['train_max']:.2f}x their replays' on the training flights{held}: "
-                f"the scenario set judges each flight at {tracking['scale']:.2f}x its "
-                "simulated deviation"
+                f"the scenario set judges each flight {tracking['scale']:.2f}x as far off its "
+                "path as simulated"
             )
     return 0
 

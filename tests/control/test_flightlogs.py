@@ -373,30 +373,42 @@ def test_the_warmed_up_controller_starts_a_pid_replay_as_the_real_one_did(
     assert warm <= 0.07 and warm <= cold * 2 / 3, (warm, cold)
 
 
-def test_the_tracking_scale_covers_the_real_tracking_error_by_the_simulated_one(
+TRACKING_TRAIN = (
+    "B5_helix_fast_rep1",
+    "pid_B9_trefoil_slow_rep1",
+    "mellinger_B9_trefoil_medium_rep1",
+)
+TRACKING_HELD = ("B3_figure8_fast_rep1",)
+TRACKING_MEASURED = {
+    "B5_helix_fast_rep1": 1.15,
+    "pid_B9_trefoil_slow_rep1": 0.98,
+    "mellinger_B9_trefoil_medium_rep1": 1.01,
+    "B3_figure8_fast_rep1": 1.22,  # held out and not covered: said so
+}
+"""Real / simulated RMS cross-track error of each flight's replay with the vehicle fitted
+on TRACKING_TRAIN (measured)."""
+
+
+def test_the_tracking_scale_covers_the_real_cross_track_error_by_the_simulated_one(
     flight_log, tmp_path, capsys
 ):
     """``quadlab calibrate`` replays each flight (its controller, the logged battery and
-    estimate error, the calibrated drone) and compares RMS tracking errors: the scale is the
-    largest real / simulated ratio of the training flights, at least 1, and lands in the
-    file, its scenario spreads and the JSON. On these flights the ratios measure 1.18 (the
-    fast oval), 0.99 (slow PID trefoil) and 1.06 (medium Mellinger trefoil); held out the
-    fast star 1.11, covered. Bounds: +-0.08 on each."""
+    estimate error, the calibrated drone) and compares RMS cross-track errors: the scale is
+    the largest real / simulated ratio of the training flights, at least 1, and lands in
+    the file, its scenario spreads and the JSON. MEASURED holds the ratios of these flights
+    (the fast helix is the training side's largest on the official split); bounds +-0.08."""
     pytest.importorskip("cffirmware")
     from quadlab.control.calibration import read_vehicle
 
-    names = ["B7_oval_fast_rep1", "pid_B9_trefoil_slow_rep1", "mellinger_B9_trefoil_medium_rep1"]
-    train = [str(flight_log(f"{NB}{n}.csv.gz")) for n in names]
-    held = [str(flight_log(NB + "B8_star_fast_rep1.csv.gz"))]
+    train = [str(flight_log(f"{NB}{n}.csv.gz")) for n in TRACKING_TRAIN]
+    held = [str(flight_log(f"{NB}{n}.csv.gz")) for n in TRACKING_HELD]
     out = tmp_path / "v.json"
     assert main(["calibrate", *train, "--holdout", *held, "--out", str(out), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)["tracking"]
-    ratios = doc["train"]
-    assert ratios["B7_oval_fast_rep1"] == pytest.approx(1.18, abs=0.08)
-    assert ratios["pid_B9_trefoil_slow_rep1"] == pytest.approx(0.99, abs=0.08)
-    assert ratios["mellinger_B9_trefoil_medium_rep1"] == pytest.approx(1.06, abs=0.08)
-    assert doc["scale"] == max(1.0, *ratios.values())
-    assert doc["held_out"]["B8_star_fast_rep1"] == pytest.approx(1.11, abs=0.08)
+    for side in ("train", "held_out"):
+        for name, ratio in doc[side].items():
+            assert ratio == pytest.approx(TRACKING_MEASURED[name], abs=0.08), name
+    assert doc["scale"] == max(1.0, *doc["train"].values())
     assert doc["covers_held_out"] == (doc["held_out_max"] <= doc["scale"])
     veh = read_vehicle(out)
     assert veh.tracking_scale == doc["scale"] == veh.scenario_spreads()["tracking_scale"]

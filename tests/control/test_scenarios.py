@@ -189,11 +189,13 @@ def test_setup_lists_parse_as_the_command_line_takes_them():
     assert parse_setups("report, onboard:mellinger,,") == ("report", "onboard:mellinger")
 
 
-def test_a_tracking_scale_judges_each_flight_at_that_multiple_of_its_deviation():
-    """With ``tracking_scale`` k every flight is judged at reference + k (flown - reference),
-    time-matched (``judged_positions``): its positions are exactly that, its clearance the
-    exact polyline clearance of them (no more than the flown path's), and the room is
-    judged on them too; k = 1 leaves the flight as flown, and k outside [1, 5] is named."""
+def test_a_tracking_scale_judges_each_flight_that_many_times_as_far_off_its_path():
+    """With ``tracking_scale`` k every flight is judged with its cross-track error (its
+    offset from the nearest point of the reference path) k times larger
+    (``judged_positions``): its positions are exactly that, its clearance the exact
+    polyline clearance of them (no more than the flown path's) and the room judged on them;
+    k = 1 leaves the flight as flown, and k outside [1, 5] is named."""
+    from quadlab.control.cross_track import cross_track
     from quadlab.control.scenarios import judged_positions
     from quadlab.control.simulator import reference_rows
 
@@ -202,17 +204,33 @@ def test_a_tracking_scale_judges_each_flight_at_that_multiple_of_its_deviation()
     spec = ScenarioSpec(setups=("report",), samples=0, mass_error=0.0, thrust_error=0.0)
     plain = certify(traj, w, spec, processes=1).results[0]
     k = 3.0
-    scaled = certify(traj, w, replace(spec, tracking_scale=k), processes=1)
-    judged = scaled.results[0]
-    ref = reference_rows(traj, plain.t)[:, 0:3]
-    np.testing.assert_allclose(judged.positions - ref, k * (plain.positions - ref), atol=1e-12)
-    dev = np.linalg.norm(plain.positions - ref, axis=1).max()
-    assert 0.005 < dev < 0.3  # the report loop's time-matched error (measured 0.22 m)
+    judged = certify(traj, w, replace(spec, tracking_scale=k), processes=1).results[0]
+    path = reference_rows(traj, plain.t)[:, 0:3]
+    off = cross_track(plain.positions, path)
+    np.testing.assert_allclose(judged.positions, plain.positions + (k - 1) * off, atol=1e-12)
+    # the scaled offset is k times the flown one from the same path points
+    np.testing.assert_allclose(judged.positions - (plain.positions - off), k * off, atol=1e-12)
+    dev = np.linalg.norm(off, axis=1).max()
+    assert 0.05 < dev < 0.3  # the report loop off the default trajectory (measured 0.195 m)
     expect = min(plain.min_clearance, w.path_clearance(judged.positions))
     assert judged.min_clearance == pytest.approx(expect, abs=1e-12)
     assert judged.min_clearance < plain.min_clearance
     assert judged.inside_room == bool(np.all(w.contains(judged.positions)))
-    assert judged_positions(plain.positions, ref, 1.0) is plain.positions
+    assert judged_positions(plain.positions, path, 1.0) is plain.positions
     for bad in (0.9, 5.5, float("nan"), True):
         with pytest.raises(ControlError, match=r"scenarios.tracking_scale: expected a number"):
             ScenarioSpec(tracking_scale=bad)
+
+
+def test_the_cross_track_error_is_the_offset_from_the_nearest_point_of_the_path():
+    """On a densely sampled straight path along x, a point's cross-track error is its
+    offset perpendicular to the path, whatever its lag along it; random points, 1 mm."""
+    from quadlab.control.cross_track import cross_track
+
+    rng = np.random.default_rng(3)
+    path = np.column_stack([np.linspace(0, 10, 10001), np.zeros(10001), np.ones(10001)])
+    p = np.column_stack([rng.uniform(1, 9, 200), rng.normal(0, 0.2, 200), rng.normal(1, 0.2, 200)])
+    off = cross_track(p, path)
+    np.testing.assert_allclose(off[:, 1:], p[:, 1:] - [0.0, 1.0], atol=1e-12)
+    assert np.abs(off[:, 0]).max() <= 5e-4
+    assert cross_track(np.zeros((0, 3)), path).shape == (0, 3)

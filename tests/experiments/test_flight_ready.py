@@ -282,6 +282,12 @@ def test_a_goal_no_hover_fits_is_named_before_any_round(shared_map):
     np.testing.assert_array_equal(hover_goal(w, w.goal, 0.2, spec), w.goal)
     lee = ScenarioSpec(setups=("onboard:lee",), samples=0)
     np.testing.assert_array_equal(hover_goal(w, w.goal, 0.25, lee), w.goal)
+    # a set that judges offsets 1.62 times larger (the calibrated drone's tracking scale)
+    # needs room for 1.62 x 5.77 = 9.3 cm of sag (8.9 cm of rise): at 0.25 m there is none
+    judged = ScenarioSpec(setups=("report",), tracking_scale=1.62)
+    with pytest.raises(NotFlightReadyError, match=r"9\.3 cm below and 8\.9 cm above"):
+        hover_goal(w, w.goal, 0.25, judged)
+    assert hover_goal(w, w.goal, 0.25, spec)[2] > w.goal[2]  # at scale 1 it has the room
 
 
 def test_a_goal_without_room_for_the_hover_ends_just_above_it(shared_map):
