@@ -11,7 +11,8 @@ in ../shared in the same run.
   controller warmed up on the take-off) against the firmware's controller alone ticked as
   often over the same window on a fixed state (the floor any replay through the firmware's
   own code pays).
-- The thrust calibration on the official split's training flights (reading included).
+- The thrust calibration on the official split's training flights (reading included), and
+  the tracking scale's replays of them (``calibration.tracking``, once: about 10 s).
 
 Medians of --repeats; the machines are shared and noisy, so the ratios are what to read.
 
@@ -101,11 +102,20 @@ def main(argv: list[str] | None = None) -> None:
         fit_thrust(read_usable(train)[0])
 
     cal = median_time(calibrate, max(1, args.repeats // 3))
+    track, recs = float("nan"), read_usable(train)[0]
+    if firmware_available():
+        from quadlab.control.calibration.tracking import fit_tracking_scale
+
+        track = median_time(lambda: fit_tracking_scale(vehicle, recs), 1)
     print(f"{'task':28s} {'quadlab s':>10s} {'peer':28s} {'peer s':>8s} {'ratio':>6s}")
     for task, a, name, b in rows:
         print(f"{task:28s} {a:10.4f} {name:28s} {b:8.4f} {a / b:6.2f}")
     print(
         f"{'thrust calibration, ' + str(len(train)) + ' flights':28s} {cal:10.3f} (reading included)"
+    )
+    print(
+        f"{'tracking scale, ' + str(len(recs)) + ' flights':28s} {track:10.3f} "
+        "(a replay of each flight, 2 processes; once)"
     )
 
 
