@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from quadlab.control.errors import ControlError
 from quadlab.control.simulator import FlightLog, simulate
+from quadlab.control.worker_pool import worker_pool
 
 
 def _run(job: dict[str, Any]) -> FlightLog:
@@ -35,5 +35,5 @@ def simulate_batch(jobs: Sequence[dict[str, Any]], processes: int = 1) -> list[F
             raise ControlError(f"jobs[{i}] has no 'trajectory'")
     if processes == 1 or len(jobs) < 2:
         return [_run(j) for j in jobs]
-    with ProcessPoolExecutor(max_workers=processes) as pool:
+    with worker_pool(processes) as pool:
         return list(pool.map(_run, jobs, chunksize=max(1, len(jobs) // (4 * processes))))

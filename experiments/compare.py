@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 from typing import Any
 
+from quadlab.control.worker_pool import worker_pool
 from quadlab.experiments.combos import Combination, run_combination
 from quadlab.experiments.kinds import DEFAULT_TRAJECTORIES, PLANNERS, TRAJECTORIES
 from quadlab.experiments.results import ResultStore
@@ -98,7 +99,7 @@ def run_compare(
             if progress:
                 progress(row)
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with worker_pool(jobs) as pool:
             futures = [pool.submit(_work, c, str(out)) for c in todo]
             for f in as_completed(futures):
                 row = f.result()

@@ -277,9 +277,11 @@ def run_sweep(
                 if progress:
                     progress(row)
     elif config.jobs > 1 and len(todo) > 1:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import as_completed
 
-        with ProcessPoolExecutor(max_workers=config.jobs) as pool:
+        from quadlab.control.worker_pool import worker_pool
+
+        with worker_pool(config.jobs) as pool:
             for fut in as_completed([pool.submit(run_point, j) for j in todo]):
                 row = fut.result()
                 store.add(row)

@@ -33,6 +33,9 @@ SHARED_MAPS = Path(os.environ.get("QUADLAB_SHARED_MAPS", _ROOT.parent / "shared"
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    from quadlab.control.worker_pool import one_blas_thread
+
+    one_blas_thread()  # each xdist worker too: two side by side on two cores (worker_pool)
     named = os.environ.get("QUADLAB_SHARED_MAPS")
     if named is not None and not Path(named).is_dir():
         raise pytest.UsageError(f"QUADLAB_SHARED_MAPS={named!r} is not a folder")

@@ -26,7 +26,6 @@ shorter motor lag made them better.
 from __future__ import annotations
 
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -36,6 +35,7 @@ from quadlab.control.calibration.vehicle_file import VehicleFile
 from quadlab.control.errors import ControlError
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.vehicle import CRAZYFLIE
+from quadlab.control.worker_pool import worker_pool
 
 PARAMETERS = ("motor_time_constant", "inertia_scale", "rotor_drag_scale")
 """What the refinement fits, in this order."""
@@ -163,7 +163,7 @@ def refine(
     firmware_module()  # the replays fly the firmware's controllers: say so at once
     t0 = time.perf_counter()
     names = [Path(r.source).name for r in train]
-    pool = ProcessPoolExecutor(processes) if processes > 1 else None
+    pool = worker_pool(processes) if processes > 1 else None
     try:
         fit_set = _Replays(vfile, train, pool, window)
         before = dict(zip(names, _rmse(fit_set.per_flight(START)), strict=True))

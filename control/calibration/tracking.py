@@ -22,7 +22,6 @@ the flight's firmware controller).
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -31,6 +30,7 @@ import numpy as np
 from quadlab.control.calibration.vehicle_file import VehicleFile
 from quadlab.control.errors import ControlError
 from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.worker_pool import worker_pool
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ def tracking_ratios(
     replay with ``vfile``, in ``processes`` worker processes."""
     jobs = [(r, vfile) for r in records]
     if processes > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(min(processes, len(jobs))) as pool:
+        with worker_pool(min(processes, len(jobs))) as pool:
             ratios = list(pool.map(_ratio, jobs))
     else:
         ratios = [_ratio(j) for j in jobs]

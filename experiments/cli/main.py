@@ -97,8 +97,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         only = first if first in COMMANDS else None
         args = build_parser(only).parse_args(words)
         if args.command in COMPUTING:
+            from quadlab.control.worker_pool import one_blas_thread
             from quadlab.experiments.warmup import warm_up
 
+            one_blas_thread()  # the run owns its process (control.worker_pool says why)
             warm_up()
         return int(args.func(args) or 0)
     except NoSolutionError as exc:  # a well-formed request without a (safe) answer
