@@ -24,9 +24,7 @@ its nominal flight (the set's first loop, as ``quadlab fly`` flies it) is flown 
 that is still farther than GOAL_TOLERANCE from the trajectory's end after the end, and so
 is timed by its late settling, the solution is solved again with its arrival slowed (the
 arrival rule, ``arrival_floor``; at most ARRIVAL_ROUNDS solves in all, the least durations
-kept by the later rounds), and the set certifies that; one that settles inside the
-tolerance but strays more than ARRIVAL_TRIAL is solved again the same way, and the slower
-arrival kept only when its nominal flight reaches the goal sooner. After
+kept by the later rounds), and the set certifies that. After
 at most ``rounds`` rounds the trajectory is flight-ready (every scenario keeps the margin,
 stays in the room and reaches the goal) or ``NotFlightReadyError`` names the worst
 scenario: never an uncertified trajectory. It says so at once when tightening cannot help:
@@ -276,17 +274,15 @@ def flight_ready_trajectory(
         )
         iterations = sol.iterations
         # the arrival rule, on the nominal flight alone before the set certifies the result
-        flight = None
         while slowed < ARRIVAL_ROUNDS:
-            flight = flight or simulate_batch([nominal.job(sol.trajectory, world, veh)])[0]
-            drift = arrival_drift(flight, sol.trajectory)
-            more = arrival_floor(sol, drift)
+            flight = simulate_batch([nominal.job(sol.trajectory, world, veh)])[0]
+            more = arrival_floor(sol, arrival_drift(flight, sol.trajectory))
             if more is None:
                 break
             slowed += 1
             slower = np.maximum(floors, more)
             try:
-                trial = solve_corridor(
+                sol = solve_corridor(
                     _problem(world, boxes, start, goal, lim, b, slower),
                     joins=sol.trajectory.joins,
                     durations=sol.durations,
@@ -294,11 +290,8 @@ def flight_ready_trajectory(
                 )
             except SolverError:
                 break  # (the arrival as it was: the set certifies that)
-            iterations += trial.iterations
-            after = simulate_batch([nominal.job(trial.trajectory, world, veh)])[0]
-            if drift <= GOAL_TOLERANCE and not after.flight_time < flight.flight_time:
-                break  # a trial that did not arrive sooner: the arrival as it was
-            sol, flight, floors = trial, after, slower
+            iterations += sol.iterations
+            floors = slower
         t2 = time.perf_counter()
         cert = certify(
             sol.trajectory, world, spec, margin, model=veh, processes=processes, goal=asked
@@ -391,9 +384,6 @@ def hover_goal(world: World, goal: object, margin: float, spec: ScenarioSpec) ->
 ARRIVAL_DRIFT = 0.07
 """m the arrival rule (``arrival_floor``) aims the nominal flight's drift after the
 trajectory's end at: 3 cm inside GOAL_TOLERANCE."""
-ARRIVAL_TRIAL = ARRIVAL_DRIFT
-"""m of drift beyond which the arrival is slowed: within GOAL_TOLERANCE as a trial, kept
-only when the nominal flight reaches the goal sooner (``arrival_floor``)."""
 ARRIVAL_EXPONENT = 3.0
 """The drift taken as proportional to the arrival's durations to the power
 -ARRIVAL_EXPONENT (a time scaling by f divides the jerk the loop lags by f^3; slowing the
@@ -421,7 +411,7 @@ def arrival_drift(flight: FlightLog | ScenarioResult, trajectory: PiecewisePolyn
 
 def arrival_floor(solution: CorridorSolution, drift: float) -> np.ndarray | None:
     """The arrival rule: (S,) s least durations that slow ``solution``'s arrival, or None
-    when its nominal flight strays at most ARRIVAL_TRIAL from the trajectory's end once the
+    when its nominal flight strays at most GOAL_TOLERANCE from the trajectory's end once the
     trajectory has ended (``drift``, m: ``arrival_drift`` of the nominal flight of the set's
     first loop, the flight ``quadlab fly`` makes).
 
@@ -435,13 +425,10 @@ def arrival_floor(solution: CorridorSolution, drift: float) -> np.ndarray | None
     -ARRIVAL_EXPONENT, each piece ending s before the end is asked for
     (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times its duration, w = exp(-ARRIVAL_DECAY s)
     its weight in the error at the end; every piece keeps at least the duration it had, so
-    the optimiser cannot take the time back from the pieces before. Between ARRIVAL_TRIAL
-    and the tolerance the slower arrival is a trial: ``flight_ready_trajectory`` keeps it
-    only when its nominal flight reaches the goal sooner. A flight that strays just inside
-    the tolerance is timed by its slow entry into it: slowing the arrival there made
-    lab_maze_2's flight 3 % shorter (2.188 -> 2.120 s) and left maze_2022_1's as it was
-    (0.084 m to 0.079 m for 0.1 s more, so not kept)."""
-    if not drift > ARRIVAL_TRIAL:
+    the optimiser cannot take the time back from the pieces before. Where the drift is
+    below the tolerance the rule does not act: there it decides nothing, and slowing the
+    arrival there shrank it little (maze_2022_1: 0.084 m to 0.079 m for 0.1 s more)."""
+    if not drift > GOAL_TOLERANCE:
         return None
     traj = solution.trajectory
     weight = np.exp(-ARRIVAL_DECAY * (traj.duration - traj.breaks[1:]))

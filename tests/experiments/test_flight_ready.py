@@ -126,15 +126,13 @@ def _resting(durations: list[float], end: list[float]) -> CorridorSolution:
 
 
 @pytest.mark.parametrize(
-    ("drift", "slowed"),
-    [(0.14, True), (GOAL_TOLERANCE + 1e-3, True), (0.095, True), (ARRIVAL_DRIFT - 1e-3, False)],
+    ("drift", "slowed"), [(0.14, True), (GOAL_TOLERANCE + 1e-3, True), (0.095, False)]
 )
-def test_the_arrival_rule_slows_only_an_arrival_that_strays_beyond_its_aim(drift, slowed):
-    # the nominal flight strays `drift` from the end 0.2 s after it: beyond ARRIVAL_DRIFT
-    # every piece is asked for (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times its
-    # duration, w = exp(-ARRIVAL_DECAY x the time from its end to the trajectory's) (inside
-    # the goal tolerance a trial, kept only if it arrives sooner: the next test); at
-    # ARRIVAL_DRIFT or below, and for a drift that is not a number (nan), nothing
+def test_the_arrival_rule_slows_only_an_arrival_that_settles_outside_the_tolerance(drift, slowed):
+    # the nominal flight strays `drift` from the end 0.2 s after it: beyond the goal
+    # tolerance every piece is asked for (d / ARRIVAL_DRIFT)^(w / ARRIVAL_EXPONENT) times
+    # its duration, w = exp(-ARRIVAL_DECAY x the time from its end to the trajectory's);
+    # within it, and for a drift that is not a number (nan), nothing
     spec = ScenarioSpec(setups=("report",))
     end = [1.0, 2.0, 1.2]
     sol = _resting([0.6, 0.3, 0.4], end)
@@ -210,25 +208,6 @@ def test_the_arrival_rule_makes_lab_maze_1s_nominal_flight_settle_before_the_end
     assert off.rounds[0].drift > GOAL_TOLERANCE
     assert late.flight_time > off.solution.trajectory.duration
     assert nominal.flight_time <= late.flight_time - 0.2
-
-
-def test_an_arrival_inside_the_tolerance_is_slowed_only_when_it_arrives_sooner(monkeypatch):
-    # lab_maze_2's nominal flight (report set) strays 0.098 m after the end: inside the goal
-    # tolerance, so it is timed by its slow entry into it (2.188 s). Tried slower (drift
-    # beyond ARRIVAL_TRIAL), its trajectory is longer (2.28 against 2.20 s) but the flight
-    # settles within 0.083 m and reaches the goal at 2.120 s, so the trial is kept; with
-    # no trial (ARRIVAL_TRIAL at the tolerance) the flight stays the slower one
-    import quadlab.experiments.flight_ready as fr
-
-    w = load_world("lab_maze_2")
-    spec = ScenarioSpec(setups=("report",))
-    tried = flight_ready_trajectory(w, 0.25, spec=spec).summary()
-    monkeypatch.setattr(fr, "ARRIVAL_TRIAL", GOAL_TOLERANCE)
-    plain = flight_ready_trajectory(w, 0.25, spec=spec).summary()
-    assert ARRIVAL_DRIFT < plain["arrival_drift"] <= GOAL_TOLERANCE
-    assert tried["arrival_drift"] < plain["arrival_drift"]
-    assert tried["nominal_flight_time"] <= plain["nominal_flight_time"] - 0.05
-    assert tried["flight_ready"] and plain["flight_ready"]
 
 
 def test_an_arrival_that_cannot_be_slowed_returns_the_certified_round(monkeypatch):
