@@ -230,9 +230,9 @@ class FirmwareController:
         """The state estimate the firmware sees, from a quadlab state s (17,) (x, v,
         q [i, j, k, w], body rates)."""
         p, v, q, att, g = self._pos, self._vel, self._quat, self._att, self._gyro
-        p.x, p.y, p.z = float(s[0]), float(s[1]), float(s[2])
-        v.x, v.y, v.z = float(s[3]), float(s[4]), float(s[5])
-        qx, qy, qz, qw = float(s[6]), float(s[7]), float(s[8]), float(s[9])
+        x, y, z, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = s[:13].tolist()  # one conversion
+        p.x, p.y, p.z = x, y, z
+        v.x, v.y, v.z = vx, vy, vz
         q.x, q.y, q.z, q.w = qx, qy, qz, qw
         roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
         pitch = math.asin(max(-1.0, min(1.0, 2 * (qw * qy - qz * qx))))
@@ -242,7 +242,7 @@ class FirmwareController:
             -math.degrees(pitch),  # the legacy convention: pitch inverted
             math.degrees(yaw),
         )
-        g.x, g.y, g.z = math.degrees(s[10]), math.degrees(s[11]), math.degrees(s[12])
+        g.x, g.y, g.z = math.degrees(wx), math.degrees(wy), math.degrees(wz)
 
     def set_full_state(
         self,

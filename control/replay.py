@@ -75,6 +75,14 @@ def _hold(t_log: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
     return values[k]
 
 
+def _changes(rows: np.ndarray) -> list[bool]:
+    """(N,) whether each of the (N, 3) rows differs from the one before (the first: True):
+    where a streamed setpoint is sent again."""
+    out = np.ones(len(rows), dtype=bool)
+    out[1:] = np.any(rows[1:] != rows[:-1], axis=1)
+    return out.tolist()
+
+
 def _start_rotor_speeds(rec: FlightRecord, k: int, vehicle: Any, body: VehicleParams) -> np.ndarray:
     """(4,) rad/s the plant's rotors start at, in quadlab's rotor order: the speeds that
     give the thrust the logged duty and battery make at sample ``k`` (through the drone's
@@ -117,11 +125,10 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
     cols.append(_hold(rec.t, w, t) if w is not None else np.zeros((len(t), 3)))
     x = np.nan_to_num(np.column_stack(cols))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    last = None
+    new = _changes(sp)
     for k in range(len(t)):
-        if last is None or not np.array_equal(sp[k], last):
+        if new[k]:
             fc.set_position(sp[k], yaw)
-            last = sp[k]
         if not fc.idle_at(k):
             q = x[k, 6:10]
             fc.set_state(np.concatenate([x[k, :6], q / max(np.linalg.norm(q), 1e-9), x[k, 10:]]))
@@ -200,12 +207,11 @@ def replay(
     wind = np.zeros(3)
     done = len(t)
     diverged = False
-    last_sp = None
+    new = _changes(sp)
     f = np.zeros(4)
     for k in range(len(t) - 1):
-        if last_sp is None or not np.array_equal(sp[k], last_sp):
+        if new[k]:
             fc.set_position(sp[k], yaw)
-            last_sp = sp[k]
         tick = k_warm + k
         if k == 0 or not fc.idle_at(tick):  # (idle: the controller's output is its last)
             fc.set_state(K.measured(states, k, 0, err[k]))
