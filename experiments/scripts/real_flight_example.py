@@ -3,7 +3,9 @@ library (the command-line equivalents are in README.md, "Real flights"):
 
 1. read a recorded flight (``control.flightlogs.read_log``) and say what it holds;
 2. calibrate the thrust curve on the official split's training flights
-   (``control.calibration.fit_thrust``), judged on the held-out ones;
+   (``control.calibration.fit_thrust``), judged on the held-out ones, and how much farther
+   off their paths the real flights flew than their replays (``calibration.tracking``, the
+   scenario set's tracking scale);
 3. replay the held-out flight through its firmware controller on the calibrated drone
    (``control.replay``): simulated against real;
 4. make the drone a ``VehicleParams`` on a battery (``VehicleFile.params``) and the scenario
@@ -25,6 +27,7 @@ from typing import Any
 
 from quadlab.control.calibration import fit_thrust, to_vehicle_file
 from quadlab.control.calibration.estimator import with_estimate_error
+from quadlab.control.calibration.tracking import fit_tracking_scale
 from quadlab.control.flightlogs import read_log, read_usable
 from quadlab.control.flightlogs.splits import split
 from quadlab.control.replay import replay
@@ -44,6 +47,8 @@ def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH)
     train_recs, _ = read_usable(train)
     test_recs, _ = read_usable(test)
     vfile = with_estimate_error(to_vehicle_file(fit_thrust(train_recs), test_recs), train_recs)
+    tracking = fit_tracking_scale(vfile, train_recs, test_recs)
+    vfile = tracking.apply(vfile)
     res = replay(rec, vehicle=vfile)  # 3
     vb = battery if battery is not None else vfile.battery_range[1]
     vehicle, spreads = vfile.params(vb), vfile.scenario_spreads()  # 4
@@ -54,6 +59,8 @@ def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH)
             "thrust_ratio": vfile.thrust_ratio,
             "held_out_az_rmse": vfile.residuals["held_out"]["mean"],
             "battery_range": list(vfile.battery_range or ()),
+            "tracking_scale": tracking.scale,
+            "tracking_covers_held_out": tracking.covers_held_out(),
         },
         "replay": {k: res.metrics[k] for k in ("position_rmse_m", "tracking_rms_real_m")},
         "vehicle": {"battery": vb, "max_thrust_n": vehicle.max_thrust, **spreads},
@@ -85,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     c, r, v, t = out["calibration"], out["replay"], out["vehicle"], out["trajectory"]
     print(
         f"calibrated: {c['thrust_ratio']:.3f} of the firmware's thrust per command, "
-        f"held-out vertical acceleration RMSE {c['held_out_az_rmse']:.3f} m/s^2"
+        f"held-out vertical acceleration RMSE {c['held_out_az_rmse']:.3f} m/s^2; real "
+        f"flights up to {c['tracking_scale']:.2f}x as far off their paths as their replays"
     )
     print(
         f"replay of {FLIGHT} ({out['flight']['controller']}): {r['position_rmse_m']:.3f} m RMS "
