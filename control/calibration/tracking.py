@@ -75,15 +75,20 @@ def _ratio(args: tuple[FlightRecord, VehicleFile]) -> float:
 def tracking_ratios(
     vfile: VehicleFile, records: list[FlightRecord], processes: int = 2
 ) -> dict[str, float]:
-    """Flight name (its file's stem) -> real / simulated RMS cross-track error of its
-    replay with ``vfile``, in ``processes`` worker processes."""
+    """Flight name (its file's stem; its path where an earlier file has that stem) -> real /
+    simulated RMS cross-track error of its replay with ``vfile``, in ``processes`` worker
+    processes."""
     jobs = [(r, vfile) for r in records]
     if processes > 1 and len(jobs) > 1:
         with worker_pool(min(processes, len(jobs))) as pool:
             ratios = list(pool.map(_ratio, jobs))
     else:
         ratios = [_ratio(j) for j in jobs]
-    return {Path(r.source).name.split(".csv")[0]: q for r, q in zip(records, ratios, strict=True)}
+    out: dict[str, float] = {}
+    for r, q in zip(records, ratios, strict=True):
+        name = Path(r.source).name.split(".csv")[0]
+        out[r.source if name in out else name] = q  # two files of one name: the second's path
+    return out
 
 
 def fit_tracking_scale(
