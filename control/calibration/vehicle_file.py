@@ -178,19 +178,20 @@ def _scalar(
 ) -> None:
     """``kw[key]`` from ``doc[key]`` where present: one finite number for which ``ok``
     holds, else ControlError naming the file, the key and ``expect``."""
-    if doc.get(key) is None:
-        return
-    x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
-    if not ok(x):
-        raise ControlError(f"{source}: {key}: expected {expect}, got {x!r}")
-    kw[key] = x
+
+    def check(x: float, where: str) -> None:
+        if not ok(x):
+            raise ControlError(f"{where}: expected {expect}, got {x!r}")
+
+    _checked(doc, key, kw, check, source)
 
 
 def _checked(
     doc: dict, key: str, kw: dict, check: Callable[[float, str], None], source: str
 ) -> None:
     """``kw[key]`` from ``doc[key]`` where present: one finite number that ``check``
-    (a ``check_*`` function shared with the scenario set) accepts, naming the file and key."""
+    (e.g. a ``check_*`` function shared with the scenario set) accepts, naming the file
+    and key."""
     if doc.get(key) is None:
         return
     x = _numbers([doc[key]], 1, f"{source}: {key}")[0]
