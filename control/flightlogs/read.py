@@ -40,7 +40,7 @@ def read_usable(
     is not a flight log, still raises."""
     out: list[FlightRecord] = []
     skipped: list[str] = []
-    for p in [*paths, *besides]:
+    for p in paths:
         if not Path(p).is_file():
             raise FlightLogError(f"{p}: no such file")
     repeated = repeats(list(paths), list(besides))

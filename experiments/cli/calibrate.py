@@ -84,6 +84,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
         veh, tracking = tracking.apply(veh), tracking_summary(tracking)
     veh.write(args.out)
+    hover = _mellinger_hover(veh)
     doc = {
         "out": args.out,
         **veh.as_dict(),
@@ -92,7 +93,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         "left_out": skipped + skipped_test,
         "refine": refined,
         "tracking": tracking,
-        "mellinger_hover_mass_thrust": _mellinger_hover(veh),
+        "mellinger_hover_mass_thrust": hover,
     }
     if args.json:
         print(strict_json(doc))
@@ -112,7 +113,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             f"scale, flight bootstrap); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
             f"mean on {len(train)} training flights, {held} -> {args.out}"
         )
-        _print_mellinger_advice(veh)
+        _print_mellinger_advice(hover)
         if veh.estimate_error is not None:
             cm = " / ".join(f"{x * 100:.1f}" for x in veh.estimate_error)
             print(
@@ -150,14 +151,13 @@ def _tracking(veh, train, test):
     """The tracking scale's fit (``calibration.tracking``), or None with a message when the
     firmware bindings are not installed."""
     from quadlab.control.calibration.tracking import fit_tracking_scale
-    from quadlab.control.firmware import FirmwareMissing, firmware_module
+    from quadlab.control.firmware import FirmwareMissing
 
     try:
-        firmware_module()
+        return fit_tracking_scale(veh, train, test)  # checks the bindings before any replay
     except FirmwareMissing as exc:  # its message names the install
         print(f"quadlab: tracking scale not fitted: {exc}", file=sys.stderr)
         return None
-    return fit_tracking_scale(veh, train, test)
 
 
 def _mellinger_hover(veh) -> float | None:
@@ -172,10 +172,10 @@ def _mellinger_hover(veh) -> float | None:
         return None
 
 
-def _print_mellinger_advice(veh) -> None:
-    """Say the ``ctrlMel.massThrust`` this drone hovers on its setpoint with (the firmware's
-    default leaves a drone weaker than it believes hanging low under Mellinger)."""
-    mt = _mellinger_hover(veh)
+def _print_mellinger_advice(mt: float | None) -> None:
+    """Say the ``ctrlMel.massThrust`` (``_mellinger_hover``) this drone hovers on its
+    setpoint with (the firmware's default leaves a drone weaker than it believes hanging
+    low under Mellinger)."""
     if mt is None:
         print("Mellinger: the drone cannot hold its weight at full duty on its least battery")
         return
