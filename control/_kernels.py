@@ -40,73 +40,94 @@ def quat_to_rot(q):
 
 
 @njit(cache=True)
-def body_wrench(s, p, wind):
-    """(force (3,) and moment (3,)) in the body frame from rotor speeds, drag and wind."""
-    r = quat_to_rot(s[6:10])
-    va = s[3:6] - wind
-    vb = r.T @ va
-    w = s[10:13]
-    f = np.zeros(3)
-    m = np.zeros(3)
+def derivative(s, cmd, p, wind):
+    """ds/dt for rotor-speed commands cmd (4,) (already within the rotor speed limits)."""
+    d = np.empty(17)
+    _derivative_into(s, cmd, p, wind, d)
+    return d
+
+
+@njit(cache=True, inline="always")
+def _derivative_into(s, cmd, p, wind, d):
+    """``derivative`` written into d (17,), in scalars, no arrays made: the body-frame wrench
+    of the rotors (thrust, rotor drag at each hub's airspeed, yaw moment), body drag and
+    wind, then the rigid body and the motor lag (``quat_to_rot``'s rotation)."""
+    qx, qy, qz, qw = s[6], s[7], s[8], s[9]
+    r00 = 1 - 2 * (qy * qy + qz * qz)
+    r01 = 2 * (qx * qy - qz * qw)
+    r02 = 2 * (qx * qz + qy * qw)
+    r10 = 2 * (qx * qy + qz * qw)
+    r11 = 1 - 2 * (qx * qx + qz * qz)
+    r12 = 2 * (qy * qz - qx * qw)
+    r20 = 2 * (qx * qz - qy * qw)
+    r21 = 2 * (qy * qz + qx * qw)
+    r22 = 1 - 2 * (qx * qx + qy * qy)
+    ax, ay, az = s[3] - wind[0], s[4] - wind[1], s[5] - wind[2]
+    vb0 = r00 * ax + r10 * ay + r20 * az  # the airspeed in the body frame, r^T (v - wind)
+    vb1 = r01 * ax + r11 * ay + r21 * az
+    vb2 = r02 * ax + r12 * ay + r22 * az
+    wx, wy, wz = s[10], s[11], s[12]
+    f0 = f1 = f2 = m0 = m1 = m2 = 0.0
     kd, kz = p[13], p[14]
     for i in range(4):
         om = s[13 + i]
         rx, ry, rz = p[15 + 3 * i], p[16 + 3 * i], p[17 + 3 * i]
         # local airspeed at the hub: vb + w x r
-        lx = vb[0] + w[1] * rz - w[2] * ry
-        ly = vb[1] + w[2] * rx - w[0] * rz
-        lz = vb[2] + w[0] * ry - w[1] * rx
+        lx = vb0 + wy * rz - wz * ry
+        ly = vb1 + wz * rx - wx * rz
+        lz = vb2 + wx * ry - wy * rx
         fx = -om * kd * lx
         fy = -om * kd * ly
         fz = p[5] * p[31 + i] * om * om - om * kz * lz
-        f[0] += fx
-        f[1] += fy
-        f[2] += fz
-        m[0] += ry * fz - rz * fy
-        m[1] += rz * fx - rx * fz
-        m[2] += rx * fy - ry * fx + p[27 + i] * p[6] * om * om
-    speed = np.sqrt(vb[0] ** 2 + vb[1] ** 2 + vb[2] ** 2)
-    for a in range(3):
-        f[a] -= speed * p[10 + a] * vb[a]
-    return f, m
-
-
-@njit(cache=True)
-def derivative(s, cmd, p, wind):
-    """ds/dt for rotor-speed commands cmd (4,) (already within the rotor speed limits)."""
-    d = np.empty(17)
-    r = quat_to_rot(s[6:10])
-    f, m = body_wrench(s, p, wind)
-    fw = r @ f
+        f0 += fx
+        f1 += fy
+        f2 += fz
+        m0 += ry * fz - rz * fy
+        m1 += rz * fx - rx * fz
+        m2 += rx * fy - ry * fx + p[27 + i] * p[6] * om * om
+    speed = np.sqrt(vb0**2 + vb1**2 + vb2**2)
+    f0 -= speed * p[10] * vb0
+    f1 -= speed * p[11] * vb1
+    f2 -= speed * p[12] * vb2
     mass = p[0]
-    for a in range(3):
-        d[a] = s[3 + a]
-        d[3 + a] = fw[a] / mass
+    d[0], d[1], d[2] = s[3], s[4], s[5]
+    d[3] = (r00 * f0 + r01 * f1 + r02 * f2) / mass  # (r f) / m
+    d[4] = (r10 * f0 + r11 * f1 + r12 * f2) / mass
+    d[5] = (r20 * f0 + r21 * f1 + r22 * f2) / mass
     d[5] -= p[1]
-    qx, qy, qz, qw = s[6], s[7], s[8], s[9]
-    wx, wy, wz = s[10], s[11], s[12]
     d[6] = 0.5 * (qw * wx + qy * wz - qz * wy)
     d[7] = 0.5 * (qw * wy + qz * wx - qx * wz)
     d[8] = 0.5 * (qw * wz + qx * wy - qy * wx)
     d[9] = -0.5 * (qx * wx + qy * wy + qz * wz)
     ix, iy, iz = p[2], p[3], p[4]
-    d[10] = (m[0] - (wy * iz * wz - wz * iy * wy)) / ix
-    d[11] = (m[1] - (wz * ix * wx - wx * iz * wz)) / iy
-    d[12] = (m[2] - (wx * iy * wy - wy * ix * wx)) / iz
+    d[10] = (m0 - (wy * iz * wz - wz * iy * wy)) / ix
+    d[11] = (m1 - (wz * ix * wx - wx * iz * wz)) / iy
+    d[12] = (m2 - (wx * iy * wy - wy * ix * wx)) / iz
     for i in range(4):
         d[13 + i] = (cmd[i] - s[13 + i]) / p[7]
-    return d
 
 
 @njit(cache=True)
 def rk4_step(s, cmd, p, wind, dt):
     """One RK4 step of length dt with the command held; renormalises the quaternion and
     keeps rotor speeds within their limits."""
-    k1 = derivative(s, cmd, p, wind)
-    k2 = derivative(s + 0.5 * dt * k1, cmd, p, wind)
-    k3 = derivative(s + 0.5 * dt * k2, cmd, p, wind)
-    k4 = derivative(s + dt * k3, cmd, p, wind)
-    out = s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    h = 0.5 * dt
+    k = np.empty((5, 17))  # the four slopes and each stage's state (no temporaries)
+    k1, k2, k3, k4, x = k[0], k[1], k[2], k[3], k[4]
+    _derivative_into(s, cmd, p, wind, k1)
+    for i in range(17):
+        x[i] = s[i] + h * k1[i]
+    _derivative_into(x, cmd, p, wind, k2)
+    for i in range(17):
+        x[i] = s[i] + h * k2[i]
+    _derivative_into(x, cmd, p, wind, k3)
+    for i in range(17):
+        x[i] = s[i] + dt * k3[i]
+    _derivative_into(x, cmd, p, wind, k4)
+    out = np.empty(17)
+    w = dt / 6.0
+    for i in range(17):
+        out[i] = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     n = np.sqrt(out[6] ** 2 + out[7] ** 2 + out[8] ** 2 + out[9] ** 2)
     for i in range(6, 10):
         out[i] /= n
@@ -148,9 +169,14 @@ def allocate(u1, moment, p):
     into what four rotors can give), then roll and pitch moments (scaled down together),
     then yaw (scaled down); rotor thrusts are never negative.
     """
+    return allocate_with(u1, moment, p, np.linalg.inv(mixer(p)))
+
+
+@njit(cache=True)
+def allocate_with(u1, moment, p, ainv):
+    """``allocate`` with the mixer's inverse ainv (4, 4) given (a loop inverts it once)."""
     kt = p[5]
     fmin, fmax = kt * p[8] ** 2, kt * p[9] ** 2
-    ainv = np.linalg.inv(mixer(p))
     u1c = min(max(u1, 4 * fmin), 4 * fmax)
     base = ainv[:, 0] * u1c
     rp = ainv[:, 1] * moment[0] + ainv[:, 2] * moment[1]
@@ -217,11 +243,22 @@ def se3_outer(s, ref, c):
 @njit(cache=True)
 def se3_control(s, ref, c):
     """The report's geometric controller (eqs. 1-17) -> (rotor-speed commands, u1, moment)."""
+    return se3_control_with(s, ref, c, np.linalg.inv(mixer(c[14:])))
+
+
+@njit(cache=True)
+def se3_control_with(s, ref, c, ainv):
+    """``se3_control`` with the nominal mixer's inverse ainv (4, 4) given (a loop inverts
+    it once)."""
     p = c[14:]
     u1, rd, wdes = se3_outer(s, ref, c)
     r = quat_to_rot(s[6:10])
-    em = 0.5 * (rd.T @ r - r.T @ rd)
-    er = np.array([em[2, 1], em[0, 2], em[1, 0]])
+    er = np.empty(3)  # the vee of 0.5 (rd^T r - r^T rd) (loops: no BLAS call)
+    for a, (i, j) in enumerate(((2, 1), (0, 2), (1, 0))):
+        e = 0.0
+        for k in range(3):
+            e += rd[k, i] * r[k, j] - r[k, i] * rd[k, j]
+        er[a] = 0.5 * e
     w = s[10:13]
     inertia = np.array([p[2], p[3], p[4]])
     m = np.empty(3)
@@ -229,8 +266,21 @@ def se3_control(s, ref, c):
     gyro = np.cross(w, iw)
     for a in range(3):
         m[a] = inertia[a] * (-c[6 + a] * er[a] - c[9 + a] * (w[a] - wdes[a])) + gyro[a]
-    cmd = allocate(u1, m, p) if c[13] == 0.0 else allocate_direct(u1, m, p)
+    cmd = allocate_with(u1, m, p, ainv) if c[13] == 0.0 else allocate_direct(u1, m, p)
     return cmd, u1, m
+
+
+@njit(cache=True)
+def first_order_filter(x, a):
+    """y (n, m) with y[k] = a y[k - 1] + x[k] from y[-1] = 0, over the rows of x (n, m): a
+    first-order Gauss-Markov process driven by the shocks x."""
+    y = np.empty_like(x)
+    for j in range(x.shape[1]):
+        g = 0.0
+        for k in range(x.shape[0]):
+            g = a * g + x[k, j]
+            y[k, j] = g
+    return y
 
 
 @njit(cache=True)
@@ -297,9 +347,10 @@ def simulate_loop(s0, refs, c, p, winds, noise, latency, dt, substeps, vmax):
     s = s0.copy()
     status = STATUS_COMPLETED
     done = n
+    ainv = np.linalg.inv(mixer(c[14:]))
     for k in range(n):
         meas = measured(states, k, latency, noise[k])
-        cmd, _, _ = se3_control(meas, refs[k], c)
+        cmd, _, _ = se3_control_with(meas, refs[k], c, ainv)
         for i in range(4):
             cmd[i] = min(max(cmd[i], p[8]), p[9])
         cmds[k] = cmd

@@ -33,6 +33,7 @@ here ``vbat`` is that filtered voltage.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from quadlab.control.errors import ControlError
@@ -63,6 +64,11 @@ _K = (_C1 / (3.0 * _C3) - _P * _P) ** 3
 """Cardano's constants for the firmware's cubic: q = _Q0 + _Q1 thrust (``_voltage``)."""
 
 
+def _cbrt(x: float) -> float:
+    """The real cube root (math.cbrt is not one numba compiles)."""
+    return math.copysign(abs(x) ** (1.0 / 3.0), x)
+
+
 def _voltage(thrust: float) -> float:
     """V at which the firmware's cubic gives ``thrust`` (N), 0 below THRUST_MIN: the
     firmware's Cardano formula (p, q, r of ``motorsCompensateBatteryVoltage``)."""
@@ -70,21 +76,49 @@ def _voltage(thrust: float) -> float:
         return 0.0
     q = _Q0 + _Q1 * thrust
     qrp = math.sqrt(q * q + _K)
-    return math.cbrt(q + qrp) + math.cbrt(q - qrp) + _P
+    return _cbrt(q + qrp) + _cbrt(q - qrp) + _P
 
 
-def _duties(command: list[float], vbat: float, full: float) -> list[float]:
-    """The four duties (1 = full) of one set of uncapped commands (N): compensation, cap."""
-    if vbat < MIN_SUPPLY:
-        return [0.0] * len(command)
-    return _cap([_voltage(c) / vbat for c in command], full)
+def _cap4(duty, full) -> None:
+    """``powerDistributionCap`` on one set of four duties (1 = full), in place: all lowered
+    by the highest one's excess over ``full``, none below zero."""
+    top = max(max(duty[0], duty[1]), max(duty[2], duty[3]))
+    excess = max(top - full, 0.0)
+    for i in range(4):
+        duty[i] = max(duty[i] - excess, 0.0)
 
 
-def _cap(duty: list[float], full: float) -> list[float]:
-    """``powerDistributionCap`` on one set of duties: all lowered by the highest one's
-    excess over ``full``, none below zero."""
-    excess = max(max(duty) - full, 0.0)
-    return [max(d - excess, 0.0) for d in duty]
+def _duty4(command, vbat, full, out) -> None:
+    """The four duties ``out`` (1 = full) of one set of uncapped commands (N) on a battery
+    at ``vbat`` V: the compensation, then the cap."""
+    for i in range(4):
+        out[i] = _voltage(command[i]) / vbat if vbat >= MIN_SUPPLY else 0.0
+    _cap4(out, full)
+
+
+def motor_stage(
+    command: Any, vbat: float, cubic: Any, full: float, exact_below: float, out: Any
+) -> None:
+    """The thrust (N) per motor ``out`` (4,) a drone makes of one set of uncapped power-
+    distribution commands ``command`` (4,), N per motor, on a battery at ``vbat`` V: the
+    compensation and the cap at duty ``full`` (module docstring, steps 2-3), then its own
+    curve ``cubic`` (c0..c3, N in motor volts). Where the drone's curve is the firmware's
+    and every command lies in [THRUST_MIN, ``exact_below``] the thrust is the command
+    exactly (the compensation inverts that curve; 0: no such shortcut).
+
+    The motor stage's one implementation, with ``_duty4`` and ``_cap4``: plain Python here
+    (on lists or arrays) and compiled into the firmware loop (``control._firmware_kernel``)."""
+    lo = min(min(command[0], command[1]), min(command[2], command[3]))
+    hi = max(max(command[0], command[1]), max(command[2], command[3]))
+    if exact_below > 0.0 and lo >= THRUST_MIN and hi <= exact_below:
+        for i in range(4):
+            out[i] = command[i]
+        return
+    _duty4(command, vbat, full, out)
+    c0, c1, c2, c3 = cubic[0], cubic[1], cubic[2], cubic[3]
+    for i in range(4):
+        v = vbat * out[i]
+        out[i] = max(((c3 * v + c2) * v + c1) * v + c0, 0.0) if v > 0.0 else 0.0
 
 
 def _rows(command: np.ndarray) -> tuple[np.ndarray, list[list[float]]]:
@@ -113,7 +147,10 @@ def firmware_duty(command: np.ndarray, vbat: float, full: float = 1.0) -> np.nda
     the compensation, then the cap (module docstring, steps 2-3). ``full`` < 1 models motors
     that reach their full speed before full duty (``VehicleParams.firmware_thrust``)."""
     c, rows = _rows(command)
-    return np.array([_duties(r, vbat, full) for r in rows]).reshape(c.shape)
+    out = [[0.0] * 4 for _ in rows]
+    for r, d in zip(rows, out, strict=True):
+        _duty4(r, vbat, full, d)
+    return np.array(out).reshape(c.shape)
 
 
 def cap_duty(duty: np.ndarray, full: float = 1.0) -> np.ndarray:
@@ -121,7 +158,9 @@ def cap_duty(duty: np.ndarray, full: float = 1.0) -> np.ndarray:
     1 = full duty: when one is above ``full``, all are lowered by its excess; none below
     zero."""
     d, rows = _rows(duty)
-    return np.array([_cap(r, full) for r in rows]).reshape(d.shape)
+    for r in rows:
+        _cap4(r, full)
+    return np.array(rows).reshape(d.shape)
 
 
 def motor_voltage(command: np.ndarray, vbat: float, full: float = 1.0) -> np.ndarray:
@@ -135,19 +174,18 @@ def compensated_thrust(
     vbat: float,
     cubic: tuple[float, ...] = FIRMWARE_CUBIC,
     full: float = 1.0,
+    exact_below: float = 0.0,
 ) -> np.ndarray:
     """N per motor (..., 4) a drone whose thrust is ``cubic`` (c0..c3, N in motor volts)
     makes of the power distribution's uncapped ``command`` (..., 4), N per motor, on a
-    battery at ``vbat`` V (``full``: the duty its motors reach full speed at). Plain Python
-    per set of four: a firmware loop calls it every computing tick."""
+    battery at ``vbat`` V (``full``: the duty its motors reach full speed at;
+    ``exact_below``: see ``motor_stage``), one ``motor_stage`` per set of four."""
     c, rows = _rows(command)
-    c0, c1, c2, c3 = cubic
+    cub = tuple(float(x) for x in cubic)
     out = []
     for r in rows:
-        row = []
-        for d in _duties(r, vbat, full):
-            v = vbat * d
-            row.append(max(((c3 * v + c2) * v + c1) * v + c0, 0.0) if v > 0.0 else 0.0)
+        row = [0.0] * 4
+        motor_stage(r, vbat, cub, full, exact_below, row)
         out.append(row)
     return np.array(out[0] if c.ndim == 1 else out).reshape(c.shape)
 

@@ -94,13 +94,12 @@ class Disturbances:
         """(n, 3) wind velocity per control period, m/s."""
         w = np.tile(np.asarray(self.wind, dtype=float), (n, 1))
         if self.gust_std > 0:
+            from quadlab.control._kernels import first_order_filter
+
             rng = np.random.default_rng([self.seed, 1])
             a = np.exp(-dt / self.gust_time_constant)
-            g = np.zeros(3)
             shocks = rng.normal(0.0, self.gust_std * np.sqrt(1 - a * a), (n, 3))
-            for k in range(n):
-                g = a * g + shocks[k]
-                w[k] += g
+            w += first_order_filter(shocks, float(a))
         return w
 
     def noise_series(self, n: int, dt: float) -> np.ndarray:

@@ -2,7 +2,14 @@
 Brescianini, PID), its power distribution and its high-level commander's planner.
 
 This is the one adapter module for ``cffirmware`` (the firmware's SWIG bindings, GPL-3.0, an
-optional extra imported here only, lazily): SWIG structs never leave it. Build or install it
+optional extra imported here only, lazily): SWIG structs never leave it. The loops tick
+the firmware compiled (``control._firmware_kernel``): this module hands that kernel the
+addresses of the bindings' C functions and numpy views of their structs, after checking
+at every controller's construction that each field the kernel touches is the one the
+bindings' accessors reach (``_check_layout``; bindings of another layout are refused by
+name). A firmware flight costs about 2 us a tick that way, against about 26 us through
+SWIG's accessors (``AccessorController``, kept as the reference; ``bench_firmware``).
+Build or install it
 with ``pip install ../shared/crazyflie-firmware/cffirmware-*.whl`` (or, from a firmware
 checkout, ``make bindings_python``; see README).
 
@@ -45,6 +52,7 @@ integral term absorbs the 3 %).
 
 from __future__ import annotations
 
+import ctypes
 import importlib
 import math
 from types import ModuleType
@@ -152,10 +160,121 @@ def sysid_thrust(pwm: np.ndarray) -> np.ndarray:
     return np.maximum(grams, 0.0) * GRAVITY * 1e-3
 
 
-def _rpy_from_rotation(r: np.ndarray) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad, ZYX) of a rotation matrix (3, 3)."""
-    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
-    return math.atan2(r[2, 1], r[2, 2]), pitch, math.atan2(r[1, 0], r[0, 0])
+_C_FUNCTIONS = {
+    "mellinger": "controllerMellinger",
+    "lee": "controllerLee",
+    "brescianini": "controllerBrescianini",
+    "pid": "controllerPid",
+}
+"""Each firmware controller's C function (``_firmware_kernel`` calls it by address)."""
+
+
+def _extension_path(fw: ModuleType) -> str:
+    """The file of the bindings' compiled extension (``_cffirmware``)."""
+    ext = getattr(fw, "_cffirmware", None) or importlib.import_module("_cffirmware")
+    return str(ext.__file__)
+
+
+def _address(lib: ctypes.CDLL, name: str) -> int:
+    """The address of C function ``name`` in ``lib``; ControlError when it is missing."""
+    try:
+        return int(ctypes.cast(getattr(lib, name), ctypes.c_void_p).value or 0)
+    except AttributeError:
+        raise ControlError(
+            f"the firmware bindings export no {name}: rebuild them ({INSTALL_HINT})"
+        ) from None
+
+
+def _view(obj: Any, ctype: Any, count: int) -> np.ndarray:
+    """A numpy view (count,) of ``ctype`` values over the memory of SWIG struct ``obj``
+    (the struct must outlive it: its FirmwareController holds both)."""
+    return np.ctypeslib.as_array((ctype * count).from_address(int(obj.this)))
+
+
+def _struct_views(fc: FirmwareController) -> tuple[np.ndarray, ...]:
+    """The views ``_firmware_kernel`` writes and reads: state and sensors (float32),
+    setpoint (float32, int32), control (float32, int32), motors (int32)."""
+    FK = fc._k
+    f32, i32 = ctypes.c_float, ctypes.c_int32
+    return (
+        _view(fc.state, f32, FK.STATE_WORDS),
+        _view(fc.sensors, f32, FK.SENSOR_WORDS),
+        _view(fc.setpoint, f32, FK.SETPOINT_WORDS),
+        _view(fc.setpoint, i32, FK.SETPOINT_WORDS),
+        _view(fc.control, f32, FK.CONTROL_WORDS),
+        _view(fc.control, i32, FK.CONTROL_WORDS),
+        _view(fc._uncapped, i32, 4),
+    )
+
+
+def _layout(FK: ModuleType) -> list[tuple[str, str, int, int]]:
+    """(struct, field path, view index in ``_struct_views``, word) of every field the
+    compiled tick touches."""
+    xyz = ("x", "y", "z")
+    rpy = ("roll", "pitch", "yaw")
+    rows = [("state", f"attitude.{a}", 0, FK.STATE_RPY + i) for i, a in enumerate(rpy)]
+    rows += [
+        ("state", f"attitudeQuaternion.{a}", 0, FK.STATE_QUAT + i)
+        for i, a in enumerate((*xyz, "w"))
+    ]
+    rows += [("state", f"position.{a}", 0, FK.STATE_POS + i) for i, a in enumerate(xyz)]
+    rows += [("state", f"velocity.{a}", 0, FK.STATE_VEL + i) for i, a in enumerate(xyz)]
+    rows += [("sensors", f"gyro.{a}", 1, FK.GYRO + i) for i, a in enumerate(xyz)]
+    for name, word in (
+        ("attitude", FK.SETPOINT_RPY),
+        ("attitudeRate", FK.SETPOINT_RATE),
+    ):
+        rows += [("setpoint", f"{name}.{a}", 2, word + i) for i, a in enumerate(rpy)]
+    rows.append(("setpoint", "thrust", 2, FK.SETPOINT_THRUST))
+    for name, word in (
+        ("position", FK.SETPOINT_POS),
+        ("velocity", FK.SETPOINT_VEL),
+        ("acceleration", FK.SETPOINT_ACC),
+        ("jerk", FK.SETPOINT_JERK),
+    ):
+        rows += [("setpoint", f"{name}.{a}", 2, word + i) for i, a in enumerate(xyz)]
+    modes = (*xyz, *rpy, "quat")
+    rows += [("setpoint", f"mode.{a}", 3, FK.SETPOINT_MODE + i) for i, a in enumerate(modes)]
+    rows.append(("control", "thrust", 4, FK.CONTROL_LEGACY_THRUST))
+    rows += [
+        ("control", a, 4, i) for i, a in enumerate(("thrustSi", "torqueX", "torqueY", "torqueZ"))
+    ]
+    rows.append(("control", "controlMode", 5, FK.CONTROL_MODE))
+    rows += [("_uncapped", f"motors.m{i + 1}", 6, i) for i in range(4)]
+    return rows
+
+
+def _check_layout(fw: ModuleType, fc: FirmwareController, views: tuple[np.ndarray, ...]) -> None:
+    """Check that the compiled tick's view of every field it touches is the field the
+    bindings' accessors reach (a value written through one is read through the other)
+    and that the enums have the header's values; ControlError naming the first that is
+    not (bindings of another layout); ``views`` are the controller's (``_struct_views``).
+    The structs are left zeroed, as created."""
+    FK = fc._k
+    enums = (
+        ("modeDisable", FK.MODE_DISABLE),
+        ("modeAbs", FK.MODE_ABS),
+        ("controlModeForceTorque", FK.CONTROL_MODE_FORCE_TORQUE),
+    )
+    for name, value in enums:
+        if getattr(fw, name) != value:
+            raise ControlError(f"the firmware bindings' {name} is {getattr(fw, name)}, not {value}")
+    for n, (struct, path, view, word) in enumerate(_layout(FK)):
+        *outer, leaf = path.split(".")
+        obj = getattr(fc, struct)
+        for part in outer:
+            obj = getattr(obj, part)
+        sentinel = 2 + n  # exact in every type involved
+        setattr(obj, leaf, sentinel)
+        seen = views[view][word]
+        for v in views:
+            v[:] = 0
+        if seen != sentinel:
+            raise ControlError(
+                f"the firmware bindings' {struct}.{path} is not where quadlab's compiled "
+                f"firmware tick expects it (firmware 2a18fc2's layout): rebuild them "
+                f"({INSTALL_HINT})"
+            )
 
 
 class FirmwareController:
@@ -166,8 +285,9 @@ class FirmwareController:
         name: one of FIRMWARE_CONTROLLERS.
         vehicle: the vehicle the controller believes (its mass goes into Mellinger and Lee).
 
-    The PID controller keeps its state in C globals: only one PID flight may run in a
-    process at a time (a new FirmwareController("pid") resets it).
+    The PID and Brescianini controllers keep their state in C globals: only one such flight
+    may run in a process at a time (a new FirmwareController resets it: PID through the
+    reset the firmware makes on a change of setpoint mode, see ``__init__``).
     """
 
     def __init__(self, name: str, vehicle: VehicleParams) -> None:
@@ -183,42 +303,56 @@ class FirmwareController:
         self.sensors = fw.sensorData_t()
         self.control = fw.control_t()
         self._uncapped = fw.motors_thrust_uncapped_t()
-        self._motors = self._uncapped.motors
+        me = 0  # the controller's struct (PID and Brescianini keep their state in globals)
         if name == "mellinger":
             self._m = fw.controllerMellinger_t()
             fw.controllerMellingerInit(self._m)
             self._m.mass = vehicle.mass
             if vehicle.mellinger_mass_thrust is not None:
                 self._m.massThrust = vehicle.mellinger_mass_thrust
-            self._call = lambda tick: fw.controllerMellinger(
-                self._m, self.control, self.setpoint, self.sensors, self.state, tick
-            )
+            me = int(self._m.this)
         elif name == "lee":
             self._m = fw.controllerLee_t()
             fw.controllerLeeInit(self._m)
             self._m.mass = vehicle.mass
-            self._call = lambda tick: fw.controllerLee(
-                self._m, self.control, self.setpoint, self.sensors, self.state, tick
-            )
+            me = int(self._m.this)
         elif name == "brescianini":
             fw.controllerBrescianiniInit()
-            self._call = lambda tick: fw.controllerBrescianini(
-                self.control, self.setpoint, self.sensors, self.state, tick
-            )
         else:
             fw.controllerPidInit()
-            self._call = lambda tick: fw.controllerPid(
-                self.control, self.setpoint, self.sensors, self.state, tick
-            )
-        # proxies into the structs, fetched once (each SWIG member access builds one)
-        st, sp = self.state, self.setpoint
-        self._pos, self._vel = st.position, st.velocity
-        self._quat, self._att = st.attitudeQuaternion, st.attitude
-        self._gyro = self.sensors.gyro
-        self._sp_pos, self._sp_vel = sp.position, sp.velocity
-        self._sp_acc, self._sp_jerk = sp.acceleration, sp.jerk
-        self._sp_att, self._sp_rate = sp.attitude, sp.attitudeRate
-        self._mode = sp.mode
+        from quadlab.control import _firmware_kernel as FK
+
+        self._k = FK
+        views = _struct_views(self)
+        self._st, self._sens, self._sp, self._sp32 = views[:4]
+        self._ctl, self._ctl32, self._mot = views[4:]
+        lib = ctypes.CDLL(_extension_path(fw))  # the loaded extension: the same code
+        self.handles = np.array(
+            [
+                _address(lib, _C_FUNCTIONS[name]),
+                me,
+                int(me != 0),
+                int(self.control.this),
+                int(self.setpoint.this),
+                int(self.sensors.this),
+                int(self.state.this),
+                _address(lib, "powerDistribution"),
+                int(self._uncapped.this),
+            ],
+            dtype=np.int64,
+        )
+        """(9,) the C addresses ``_firmware_kernel`` calls and writes through (its
+        docstring), checked against the bindings' accessors (``_check_layout``)."""
+        _check_layout(fw, self, views)
+        if name == "pid":
+            # PID keeps its state in globals that its init does not reset (the attitude
+            # loop's init returns once initialised); the firmware resets them when the
+            # setpoint's mode changes, as at take-off from idle. One idle tick (every mode
+            # disabled, as the zeroed setpoint is) makes the first real tick such a change,
+            # so every PID flight starts as the first one in a process does.
+            FK.controller_step(self.handles, self._ctl, self._ctl32, self._mot, 0, np.zeros(4))
+            for v in views:
+                v[:] = 0
         # before its first output the motors hold the vehicle's weight (it starts in hover)
         self._last = np.full(4, vehicle.mass * GRAVITY / 4.0)
         self.nan_outputs = 0
@@ -228,21 +362,8 @@ class FirmwareController:
     # ------------------------------------------------------------------ inputs
     def set_state(self, s: np.ndarray) -> None:
         """The state estimate the firmware sees, from a quadlab state s (17,) (x, v,
-        q [i, j, k, w], body rates)."""
-        p, v, q, att, g = self._pos, self._vel, self._quat, self._att, self._gyro
-        x, y, z, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = s[:13].tolist()  # one conversion
-        p.x, p.y, p.z = x, y, z
-        v.x, v.y, v.z = vx, vy, vz
-        q.x, q.y, q.z, q.w = qx, qy, qz, qw
-        roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
-        pitch = math.asin(max(-1.0, min(1.0, 2 * (qw * qy - qz * qx))))
-        yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-        att.roll, att.pitch, att.yaw = (
-            math.degrees(roll),
-            -math.degrees(pitch),  # the legacy convention: pitch inverted
-            math.degrees(yaw),
-        )
-        g.x, g.y, g.z = math.degrees(wx), math.degrees(wy), math.degrees(wz)
+        q [i, j, k, w], body rates): ``_firmware_kernel.write_state``."""
+        self._k.write_state(self._st, self._sens, np.asarray(s, dtype=float))
 
     def set_full_state(
         self,
@@ -255,49 +376,54 @@ class FirmwareController:
     ) -> None:
         """A full-state setpoint as the high-level commander writes it: position (m),
         velocity, acceleration, jerk (3 each, SI), yaw (rad), body rates omega (rad/s)."""
-        fw, m = self._fw, self._mode
-        self._sp_pos.x, self._sp_pos.y, self._sp_pos.z = pos[0], pos[1], pos[2]
-        self._sp_vel.x, self._sp_vel.y, self._sp_vel.z = vel[0], vel[1], vel[2]
-        self._sp_acc.x, self._sp_acc.y, self._sp_acc.z = acc[0], acc[1], acc[2]
-        self._sp_jerk.x, self._sp_jerk.y, self._sp_jerk.z = jerk[0], jerk[1], jerk[2]
-        self._sp_att.yaw = math.degrees(yaw)
-        self._set_rates(omega)
-        m.x = m.y = m.z = fw.modeAbs
-        m.roll = m.pitch = m.quat = fw.modeDisable
-        m.yaw = fw.modeAbs
+        ev = np.empty(16)  # the words of a traj_eval
+        ev[0:3], ev[3:6], ev[6:9], ev[9:12], ev[12:15] = pos, vel, acc, jerk, omega
+        ev[15] = yaw
+        self._k.write_full_state(self._sp, self._sp32, ev)
 
     def set_position(self, pos: Any, yaw: float) -> None:
         """A position-only setpoint as cflib's ``send_position_setpoint`` streams it
         (the commander's position packet): position (3,) m, yaw (rad), no velocity or
         acceleration feed-forward."""
-        fw, m = self._fw, self._mode
-        self.set_full_state(pos, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), yaw, (0, 0, 0))
-        m.x = m.y = m.z = fw.modeAbs
-        m.yaw = fw.modeAbs
-
-    def _set_rates(self, omega: Any) -> None:
-        """Setpoint body rates from omega (3,) rad/s (the firmware takes deg/s)."""
-        r = self._sp_rate
-        r.roll, r.pitch, r.yaw = (
-            math.degrees(omega[0]),
-            math.degrees(omega[1]),
-            math.degrees(omega[2]),
-        )
+        ev = np.zeros(16)
+        ev[0:3] = pos
+        ev[15] = yaw
+        self._k.write_full_state(self._sp, self._sp32, ev)
 
     def set_attitude(self, thrust: float, rotation: np.ndarray, rates: np.ndarray) -> None:
         """An attitude setpoint as an offboard controller sends it: collective thrust (N),
         desired rotation (3, 3) body to world, desired body rates (3,) rad/s (feedforward)."""
-        fw, m = self._fw, self._mode
-        roll, pitch, yaw = _rpy_from_rotation(rotation)
-        self.setpoint.thrust = max(0.0, min(thrust / FIRMWARE_MAX_THRUST, 1.0)) * PWM_MAX
-        a = self._sp_att
-        a.roll, a.pitch, a.yaw = math.degrees(roll), -math.degrees(pitch), math.degrees(yaw)
-        self._set_rates(rates)
-        m.x = m.y = m.z = fw.modeDisable
-        m.roll = m.pitch = m.yaw = fw.modeAbs
-        m.quat = fw.modeDisable
+        self._k.write_attitude(
+            self._sp,
+            self._sp32,
+            float(thrust),
+            np.asarray(rotation, dtype=float),
+            np.asarray(rates, dtype=float),
+            FIRMWARE_MAX_THRUST,
+        )
+
+    def kernel_args(self) -> tuple:
+        """The controller's arguments of ``_firmware_kernel.fly_ticks`` (handles, the
+        structs' views, whether it computes every tick)."""
+        return (
+            self.handles,
+            self._st,
+            self._sens,
+            self._sp,
+            self._sp32,
+            self._ctl,
+            self._ctl32,
+            self._mot,
+            self.name == "brescianini",
+        )
 
     # ------------------------------------------------------------------ output
+    @property
+    def last_output(self) -> np.ndarray:
+        """(4,) the controller's last uncapped commands, N per motor (before its first
+        output: the vehicle's weight shared out, as it starts in hover)."""
+        return self._last.copy()
+
     def idle_at(self, tick: int) -> bool:
         """Whether the controller computes nothing at ``tick``: Mellinger, Lee and PID run
         at 500 Hz (``RATE_DO_EXECUTE(ATTITUDE_RATE, tick)``; PID's 100 Hz position loop on
@@ -313,20 +439,103 @@ class FirmwareController:
         may exceed THRUST_MAX_PER_MOTOR or fall below zero: the motor stage
         (``VehicleParams.firmware_thrust``) compensates and caps them, as the firmware does
         after the power distribution (the module's docstring)."""
-        fw, c = self._fw, self.control
-        self._call(tick)
-        if c.controlMode == fw.controlModeForceTorque:
-            vals = (c.thrustSi, c.torqueX, c.torqueY, c.torqueZ)
-        else:
-            vals = (c.thrust, float(c.roll), float(c.pitch), float(c.yaw))
-        if not all(math.isfinite(x) for x in vals):
+        if not self._k.controller_step(
+            self.handles, self._ctl, self._ctl32, self._mot, tick, self._last
+        ):
             self.nan_outputs += 1
-            return self._last
-        fw.powerDistribution(c, self._uncapped)
-        mo, f = self._motors, _THRUST_PER_COUNT
-        cmd = (mo.m1 * f, mo.m2 * f, mo.m3 * f, mo.m4 * f)
-        self._last = np.array([cmd[i] for i in ROTOR_MOTORS])
-        return self._last
+        return self._last.copy()
+
+
+class AccessorController:
+    """A firmware controller driven through the bindings' accessors and SWIG calls alone,
+    field by field: the way quadlab ticked the firmware before ``_firmware_kernel``, kept
+    as the reference the compiled tick is tested (tests/control/test_firmware_kernel.py)
+    and benchmarked (``bench_firmware``) against. The same interface as
+    FirmwareController's inputs and ``step``; about 13x slower a tick (``bench_firmware``)."""
+
+    def __init__(self, name: str, vehicle: VehicleParams) -> None:
+        if name not in FIRMWARE_CONTROLLERS:
+            raise ControlError(
+                f"unknown firmware controller {name!r} (expected one of {FIRMWARE_CONTROLLERS})"
+            )
+        fw = self._fw = firmware_module()
+        self.state, self.setpoint = fw.state_t(), fw.setpoint_t()
+        self.sensors, self.control = fw.sensorData_t(), fw.control_t()
+        self._out = fw.motors_thrust_uncapped_t()
+        if name in ("mellinger", "lee"):
+            m = fw.controllerMellinger_t() if name == "mellinger" else fw.controllerLee_t()
+            (fw.controllerMellingerInit if name == "mellinger" else fw.controllerLeeInit)(m)
+            m.mass = vehicle.mass
+            if name == "mellinger" and vehicle.mellinger_mass_thrust is not None:
+                m.massThrust = vehicle.mellinger_mass_thrust
+            call = getattr(fw, _C_FUNCTIONS[name])
+            self._run = lambda tick: call(
+                m, self.control, self.setpoint, self.sensors, self.state, tick
+            )
+        else:
+            getattr(fw, _C_FUNCTIONS[name] + "Init")()
+            call = getattr(fw, _C_FUNCTIONS[name])
+            self._run = lambda tick: call(
+                self.control, self.setpoint, self.sensors, self.state, tick
+            )
+            if name == "pid":  # the idle tick that resets PID's globals (FirmwareController)
+                self._run(0)
+                self.control = fw.control_t()
+
+    def set_state(self, s: np.ndarray) -> None:
+        """As FirmwareController.set_state, field by field."""
+        st, se = self.state, self.sensors
+        x, y, z, vx, vy, vz, qx, qy, qz, qw, wx, wy, wz = np.asarray(s)[:13].tolist()
+        st.position.x, st.position.y, st.position.z = x, y, z
+        st.velocity.x, st.velocity.y, st.velocity.z = vx, vy, vz
+        q = st.attitudeQuaternion
+        q.x, q.y, q.z, q.w = qx, qy, qz, qw
+        a = st.attitude
+        a.roll = math.degrees(math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy)))
+        a.pitch = -math.degrees(math.asin(max(-1.0, min(1.0, 2 * (qw * qy - qz * qx)))))
+        a.yaw = math.degrees(math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)))
+        se.gyro.x, se.gyro.y, se.gyro.z = math.degrees(wx), math.degrees(wy), math.degrees(wz)
+
+    def set_full_state(
+        self, pos: Any, vel: Any, acc: Any, jerk: Any, yaw: float, omega: Any
+    ) -> None:
+        """As FirmwareController.set_full_state, field by field."""
+        fw, sp = self._fw, self.setpoint
+        for vec, v in (
+            (sp.position, pos),
+            (sp.velocity, vel),
+            (sp.acceleration, acc),
+            (sp.jerk, jerk),
+        ):
+            vec.x, vec.y, vec.z = float(v[0]), float(v[1]), float(v[2])
+        r = sp.attitudeRate
+        r.roll, r.pitch, r.yaw = (math.degrees(w) for w in omega)
+        sp.attitude.yaw = math.degrees(yaw)
+        m = sp.mode
+        m.x = m.y = m.z = m.yaw = fw.modeAbs
+        m.roll = m.pitch = m.quat = fw.modeDisable
+
+    def set_attitude(self, thrust: float, rotation: np.ndarray, rates: np.ndarray) -> None:
+        """As FirmwareController.set_attitude, field by field."""
+        fw, sp, r = self._fw, self.setpoint, rotation
+        sp.thrust = max(0.0, min(thrust / FIRMWARE_MAX_THRUST, 1.0)) * PWM_MAX
+        a = sp.attitude
+        a.roll = math.degrees(math.atan2(r[2, 1], r[2, 2]))
+        a.pitch = -math.degrees(math.asin(max(-1.0, min(1.0, -r[2, 0]))))  # legacy sign
+        a.yaw = math.degrees(math.atan2(r[1, 0], r[0, 0]))
+        w = sp.attitudeRate
+        w.roll, w.pitch, w.yaw = (math.degrees(x) for x in rates)
+        m = sp.mode
+        m.x = m.y = m.z = m.quat = fw.modeDisable
+        m.roll = m.pitch = m.yaw = fw.modeAbs
+
+    def step(self, tick: int) -> np.ndarray:
+        """As FirmwareController.step (without its guard against a non-finite output)."""
+        self._run(tick)
+        self._fw.powerDistribution(self.control, self._out)
+        mo = self._out.motors
+        cmd = (mo.m1, mo.m2, mo.m3, mo.m4)
+        return np.array([cmd[i] for i in ROTOR_MOTORS]) * _THRUST_PER_COUNT
 
 
 class FirmwarePlanner:
@@ -376,24 +585,37 @@ class FirmwarePlanner:
         if code != 0:
             raise ControlError(f"the firmware planner refused the trajectory (code {code})")
 
-    def feed(self, controller: FirmwareController, t: float) -> bool:
-        """Write the planner's goal at time t (s) into ``controller``'s setpoint as the
-        high-level commander does (``crtpCommanderHighLevelGetSetpoint``); False (setpoint
-        unchanged) when the evaluation is not valid."""
+    def goals(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """((N, 16), (N,)) the planner's goals at times (N,) s as ``traj_eval`` words
+        (position, velocity, acceleration, jerk, body rates, yaw; SI, rad) and whether each
+        is valid (``is_traj_eval_valid``), as the high-level commander gets them."""
         fw = self._fw
-        ev = fw.plan_current_goal(self.planner, t)
-        if not fw.is_traj_eval_valid(ev):
-            return False
-        p, v, a, j, w = ev.pos, ev.vel, ev.acc, ev.jerk, ev.omega
-        controller.set_full_state(
-            (p.x, p.y, p.z),
-            (v.x, v.y, v.z),
-            (a.x, a.y, a.z),
-            (j.x, j.y, j.z),
-            ev.yaw,
-            (w.x, w.y, w.z),
+        from quadlab.control._firmware_kernel import TRAJ_EVAL_WORDS
+
+        out = np.empty((len(times), TRAJ_EVAL_WORDS), dtype=np.float32)
+        valid = np.empty(len(times), dtype=bool)
+        row = out.itemsize * TRAJ_EVAL_WORDS
+        base = out.ctypes.data
+        for i, t in enumerate(np.asarray(times, dtype=float).tolist()):
+            ev = fw.plan_current_goal(self.planner, t)
+            valid[i] = fw.is_traj_eval_valid(ev)
+            ctypes.memmove(base + i * row, int(ev.this), row)
+        if len(times) and valid[0]:
+            _check_eval(fw.plan_current_goal(self.planner, float(times[0])), out[0])
+        return out.astype(float), valid
+
+
+def _check_eval(ev: Any, words: np.ndarray) -> None:
+    """ControlError unless ``words`` (16,) copied from traj_eval ``ev`` are its fields in
+    ``pptraj.h``'s order (pos, vel, acc, jerk, omega, yaw), read through the bindings."""
+    fields = [
+        getattr(getattr(ev, v), a) for v in ("pos", "vel", "acc", "jerk", "omega") for a in "xyz"
+    ]
+    if not np.array_equal(np.array([*fields, ev.yaw], dtype=np.float32), words):
+        raise ControlError(
+            "the firmware bindings' traj_eval is not laid out as quadlab's compiled firmware "
+            f"tick expects (firmware 2a18fc2's pptraj.h): rebuild them ({INSTALL_HINT})"
         )
-        return True
 
 
 def firmware_evaluate(rows: np.ndarray, times: np.ndarray) -> np.ndarray:

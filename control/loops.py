@@ -12,7 +12,10 @@
   the high-level commander does and tracked by a firmware controller (``mellinger``,
   ``lee``, ``brescianini`` or ``pid``) at 1 kHz.
 
-The firmware loops step the plant once per firmware tick (1 ms RK4, motor lag included);
+The firmware loops step the plant once per firmware tick (1 ms RK4, motor lag included), the
+whole tick compiled (``_firmware_kernel.fly_ticks``: the firmware's own controller and
+power distribution called by address; the high-level commander's goals are the planner's,
+taken at its rate before the flight, as its evaluation depends on time alone);
 measurement latency and noise of ``Disturbances`` apply to the state the controllers see,
 wind, gusts, mass and thrust errors to the plant. The firmware's code comes through
 ``control.firmware`` (cffirmware, an optional extra).
@@ -21,15 +24,15 @@ wind, gusts, mass and thrust errors to the plant. The firmware's code comes thro
 from __future__ import annotations
 
 import time
-from collections import deque
 from typing import Any, Protocol
 
 import numpy as np
-from quadlab.control import _kernels as K
+from quadlab.control import _firmware_kernel as FK
 from quadlab.control.controller import SE3Controller, rotorpy_default_controller
 from quadlab.control.disturbances import Disturbances
 from quadlab.control.errors import ControlError
 from quadlab.control.firmware import (
+    FIRMWARE_MAX_THRUST,
     FIRMWARE_RATE,
     HL_COMMANDER_RATE,
     FirmwareController,
@@ -38,6 +41,7 @@ from quadlab.control.firmware import (
 from quadlab.control.flight_setup import GROUND_CONTROLLERS, FlightSetup
 from quadlab.control.simulator import (
     RUNAWAY_SPEED,
+    SETTLE_TIME,
     FlightLog,
     finish_flight,
     flight_horizon,
@@ -67,7 +71,7 @@ def fly(
     disturbances: Disturbances | None = None,
     initial_state: State | None = None,
     t_final: float | None = None,
-    settle_time: float = 3.0,
+    settle_time: float = SETTLE_TIME,
     robot_radius: float = 0.25,
     plant: Plant | None = None,
     model: VehicleParams | None = None,
@@ -195,49 +199,33 @@ def _fly_firmware(
         send_every = max(1, round(FIRMWARE_RATE / setup.link.rate))
         delay = round(setup.link.latency * FIRMWARE_RATE)
         drops = np.random.default_rng([setup.link.seed, 3]).random(n // send_every + 1)
-        packets: deque = deque()
-        dropped = 0
 
     states = np.empty((n + 1, 17))
     thrusts = np.zeros((n, 4))
-    s = initial_state.pack()
-    states[0] = s
-    diverged = False
-    done = n
-    f = np.zeros(4)
-    for k in range(n):
-        idle = fc.idle_at(k)  # (on idle ticks the controller's output is its last)
-        sends = not onboard and k % send_every == 0
-        if not idle or sends:
-            meas = K.measured(states, k, meas_delay, noise[k])
-        if onboard:
-            if k % hl_every == 0:
-                planner.feed(fc, k * dt)
-        else:
-            if sends:
-                u1, rdes, wdes = K.se3_outer(meas, refs[k], cvec)
-                if k == 0:  # the link streamed before take-off: the first one is in place
-                    fc.set_attitude(u1, rdes, wdes)
-                elif drops[k // send_every] >= setup.link.drop_rate:
-                    packets.append((k + delay, u1, rdes, wdes))
-                else:
-                    dropped += 1
-            while packets and packets[0][0] <= k:
-                _, u1, rdes, wdes = packets.popleft()
-                fc.set_attitude(u1, rdes, wdes)
-        if not idle:
-            fc.set_state(meas)
-            f = true_vehicle.firmware_thrust(fc.step(k))  # the firmware's motor stage
-        thrusts[k] = f
-        if plant is None:
-            s, code = K.plant_step(s, f, p, winds[k], dt, 1, RUNAWAY_SPEED)
-            lost = code == K.STATUS_DIVERGED
-        else:
-            s, lost = plant.step(s, f, winds[k], dt)
-        states[k + 1] = s
-        if lost:
-            diverged, done = True, k + 1
-            break
+    states[0] = initial_state.pack()
+    if onboard:  # the high-level commander's goals at its rate, and no link
+        evals, valid = planner.goals(times[:n:hl_every])
+        link = (False, np.zeros(1), 1, 0, np.zeros(1), 0.0)
+    else:
+        evals, valid = np.zeros((1, 16)), np.zeros(1, dtype=bool)
+        link = (True, cvec, send_every, delay, drops, setup.link.drop_rate)
+    # (the controller's last commands, the last thrusts, non-finite outputs, dropped packets)
+    carry = np.zeros(10)
+    carry[0:4] = fc.last_output
+    queue = FK.empty_queue(n, link[2])
+    vbat, cubic, full, exact = true_vehicle.motor_stage_args
+    tick_args = (
+        refs, noise, winds, p, dt, RUNAWAY_SPEED, meas_delay, *fc.kernel_args(),
+        vbat, np.array(cubic), full, exact, carry, *link, FIRMWARE_MAX_THRUST,
+        queue, hl_every, evals, valid,
+    )  # fmt: skip
+    if plant is None:
+        done = FK.fly_ticks(states, thrusts, *tick_args)
+    else:
+        done = _fly_ticks_with(plant, n, states, thrusts, tick_args)
+    diverged = done < n
+    fc.nan_outputs = int(carry[8])
+    dropped = int(carry[9])
     info["nan_outputs"] = fc.nan_outputs
     if not onboard:
         info["dropped_packets"] = dropped
@@ -255,3 +243,19 @@ def _fly_firmware(
         t0,
         info,
     )
+
+
+def _fly_ticks_with(
+    plant: Plant, n: int, states: np.ndarray, thrusts: np.ndarray, args: tuple
+) -> int:
+    """``_firmware_kernel.fly_ticks`` with another simulator's dynamics: each tick's control
+    compiled (``control_tick``, the same kernel), the plant stepped here. Returns the ticks
+    done (the tick after a lost one)."""
+    winds, dt = args[2], args[4]
+    for k in range(n):
+        FK.control_tick(k, states, thrusts, *args)
+        s, lost = plant.step(states[k], thrusts[k], winds[k], dt)
+        states[k + 1] = s
+        if lost:
+            return k + 1
+    return n

@@ -27,11 +27,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from quadlab.control import _kernels as K
+from quadlab.control import _firmware_kernel as FK
 from quadlab.control.battery_compensation import (
     FIRMWARE_CUBIC,
-    compensated_thrust,
-    full_speed,
 )
 from quadlab.control.cross_track import cross_track
 from quadlab.control.errors import FlightLogError
@@ -204,29 +202,12 @@ def replay(
     states = np.empty((len(t), 17))
     thrusts = np.zeros((len(t), 4))
     states[0] = s
-    wind = np.zeros(3)
-    done = len(t)
-    diverged = False
-    new = _changes(sp)
-    f = np.zeros(4)
-    for k in range(len(t) - 1):
-        if new[k]:
-            fc.set_position(sp[k], yaw)
-        tick = k_warm + k
-        if k == 0 or not fc.idle_at(tick):  # (idle: the controller's output is its last)
-            fc.set_state(K.measured(states, k, 0, err[k]))
-            cmd = fc.step(tick)
-            vk = float(vb[k])
-            if vehicle is None:  # the cap where the rotors reach full speed
-                f = compensated_thrust(cmd, vk, full=full_speed(body.max_thrust / 4.0, vk)[1])
-            else:
-                f = vehicle.rotor_thrust(cmd, vk)
-        thrusts[k] = f
-        s, code = K.plant_step(s, f, p, wind, dt, 1, RUNAWAY_SPEED)
-        states[k + 1] = s
-        if code == K.STATUS_DIVERGED:
-            diverged, done = True, k + 2
-            break
+    cubic = np.array(FIRMWARE_CUBIC if vehicle is None else vehicle.thrust_cubic, dtype=float)
+    rotor_max = body.max_thrust / 4.0 if vehicle is None else 0.0  # (the cap at full speed)
+    done, diverged = FK.replay_ticks(
+        states, thrusts, sp, np.array(_changes(sp)), yaw, np.asarray(vb, dtype=float), err,
+        k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, rotor_max, fc.last_output,
+    )  # fmt: skip
     thrusts[done - 1] = thrusts[max(done - 2, 0)]
     res = ReplayResult(
         t[:done],

@@ -557,7 +557,8 @@ def certify(
 
     flown = [s for s in scen if not (refused and onboard(s))]
     jobs = [s.job(uploaded if onboard(s) else trajectory, world, model) for s in flown]
-    logs = iter(simulate_batch(jobs, processes=processes))
+    ticks = sum(_ticks(s, trajectory) for s in flown)
+    logs = iter(simulate_batch(jobs, processes=processes if ticks > PARALLEL_TICKS else 1))
 
     def reached(log: Any) -> bool:
         if g is None or not len(log.positions):
@@ -587,6 +588,26 @@ def certify(
 
     results = [result(s) for s in scen]
     return Certificate(margin, results, world, spec, model)
+
+
+PARALLEL_TICKS = 100_000
+"""A certificate's flights go to worker processes only when they tick more than this in
+all (about 0.2 s of compiled flying at 2 us a tick): two workers cost about 0.05 s to start
+and stop, and on this 2-core machine run the flights about 1.3x, not 2x, as fast as one
+process. The report controller's 12 flights on a lab leg (32 000 ticks) took 0.10 s in
+one process and 0.14 s in two; the default set's 35 (154 000) 0.6-0.7 s and 0.5 s."""
+
+
+def _ticks(scenario: Scenario, trajectory: Any) -> float:
+    """The control ticks a scenario's flight of ``trajectory`` takes: its horizon (the
+    trajectory and the simulator's SETTLE_TIME) at 1 kHz in a firmware loop, at the
+    scenario's rate in the direct one."""
+    from quadlab.control.firmware import FIRMWARE_RATE
+    from quadlab.control.simulator import SETTLE_TIME, flight_horizon
+
+    seconds = flight_horizon(trajectory, None, SETTLE_TIME, 0.0)
+    direct = FlightSetup.parse(scenario.setup).loop == "direct"
+    return seconds * (scenario.rate if direct else FIRMWARE_RATE)
 
 
 def _upload(trajectory: Any, scenarios: list[Scenario]) -> tuple[Any, str]:

@@ -21,12 +21,14 @@ from quadlab.control.errors import ControlError
 from quadlab.control.state import State
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 from quadlab.maps import World
-from quadlab.maps.clearance import points_clearance, segments_clearance
+from quadlab.maps.clearance import segments_clearance, segments_that_matter
 
 RUNAWAY_SPEED = 30.0
 """m/s: a Crazyflie going faster than this has lost control (status diverged)."""
 GOAL_TOLERANCE = 0.1
 """m: flight time is counted until the vehicle stays within this distance of the goal."""
+SETTLE_TIME = 3.0
+"""s a flight is simulated past its trajectory's end by default (to settle at the goal)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,7 +100,9 @@ def reference_rows(trajectory: Any, times: np.ndarray) -> np.ndarray:
     Accepts quadlab trajectories (``evaluate(t, order)`` and ``yaw``), any object with
     ``flat_outputs(t)``, or a flightsim/RotorPy trajectory with ``update(t)`` (a dict).
     """
-    if hasattr(trajectory, "evaluate") and hasattr(trajectory, "yaw"):
+    if hasattr(trajectory, "flat_rows"):  # quadlab's PiecewisePolynomial: one pass
+        rows = trajectory.flat_rows(np.asarray(times, dtype=float))
+    elif hasattr(trajectory, "evaluate") and hasattr(trajectory, "yaw"):
         rows = np.empty((len(times), 17))
         for k in range(5):
             rows[:, 3 * k : 3 * k + 3] = trajectory.evaluate(times, k)
@@ -145,14 +149,9 @@ def _first_contact(world: World, pos: np.ndarray, radius: float) -> tuple[float,
     if len(boxes) == 0 or len(pos) < 2:
         below = np.nonzero(pos[:, 2] < world.lower[2])[0]
         return float("inf"), (int(below[0]) if len(below) else None)
-    step = np.linalg.norm(np.diff(pos, axis=0), axis=1)
-    pc = np.asarray(points_clearance(pos, boxes))
-    # clearance is 1-Lipschitz: no point of a segment is closer than min(endpoints) - length / 2.
-    # Only segments whose bound is under the radius, or near the smallest bound (the minimum
-    # lies within one step of it), need the exact value.
-    lower = np.minimum(pc[:-1], pc[1:]) - 0.5 * step
-    cand = np.nonzero(lower <= max(radius, lower.min() + step.max()))[0]
-    exact = np.full(len(step), np.inf)
+    # the exact value only where it can be the least or under the radius
+    cand = segments_that_matter(pos, boxes, radius)
+    exact = np.full(len(pos) - 1, np.inf)
     exact[cand] = segments_clearance(pos[cand], pos[cand + 1], boxes)
     hits = np.nonzero(exact < radius)[0]
     below = np.nonzero(pos[:, 2] < world.lower[2])[0]
@@ -188,7 +187,7 @@ def simulate(
     physics_rate: float = 500.0,
     control_rate: float = 500.0,
     t_final: float | None = None,
-    settle_time: float = 3.0,
+    settle_time: float = SETTLE_TIME,
     robot_radius: float = 0.25,
 ) -> FlightLog:
     """Fly ``trajectory`` and return the FlightLog.

@@ -19,7 +19,6 @@ import numpy as np
 from quadlab.control.battery_compensation import (
     FIRMWARE_CUBIC,
     NOMINAL_BATTERY,
-    THRUST_MIN,
     compensated_ceiling,
     compensated_thrust,
     full_speed,
@@ -134,14 +133,18 @@ class VehicleParams:
         firmware's curve gives that, below full duty on a battery above 3.3 V: the cap
         (attitude before thrust) applies there, as it does at full duty for the drone
         whose curve was fitted up to its battery (``calibration.VehicleFile.params``)."""
-        c = np.asarray(command, dtype=float)
+        vbat, cubic, full, exact_below = self.motor_stage_args
+        return compensated_thrust(command, vbat, cubic, full, exact_below)
+
+    @property
+    def motor_stage_args(self) -> tuple[float, tuple[float, ...], float, float]:
+        """(battery V, cubic c0..c3, duty of full speed, exact_below N): the arguments of
+        ``battery_compensation.motor_stage`` that make ``firmware_thrust``. Without a cubic
+        the firmware's own, whose compensation inverts it exactly up to full speed."""
         if self.motor_cubic is not None:
-            return compensated_thrust(c, self.battery, self.motor_cubic)
+            return self.battery, tuple(self.motor_cubic), 1.0, 0.0
         top, full = self._full_speed
-        vals = c.ravel().tolist()
-        if vals and min(vals) >= THRUST_MIN and max(vals) <= top:
-            return c  # (the compensation inverts the firmware's own curve exactly)
-        return compensated_thrust(c, self.battery, full=full)
+        return self.battery, FIRMWARE_CUBIC, full, top
 
     @cached_property
     def _full_speed(self) -> tuple[float, float]:

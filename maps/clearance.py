@@ -136,9 +136,27 @@ def segments_clearance(a: np.ndarray, b: np.ndarray, boxes: np.ndarray) -> np.nd
     return out
 
 
-def polyline_clearance(path: np.ndarray, boxes: np.ndarray) -> float:
-    """Exact minimum signed clearance of the polyline through the (N, 3) points."""
+def segments_that_matter(path: np.ndarray, boxes: np.ndarray, level: float) -> np.ndarray:
+    """Indices of the segments of the polyline through the (N >= 2, 3) points whose exact
+    clearance may be the polyline's least or at most ``level`` (m); the others are neither.
+
+    The signed clearance is 1-Lipschitz, so no point of a segment is closer than its nearer
+    endpoint's clearance less half its length, and none is farther than that endpoint: the
+    least clearance is at most the least point's, and a segment whose bound lies above both
+    that and ``level`` cannot reach either. A flight that hovers beside a block has
+    thousands of segments of almost the same clearance; only those under the least point's
+    need the exact check."""
     p = _as_points(path, "path")
-    if len(p) == 1:
-        return float(points_clearance(p, boxes)[0])
-    return float(segments_clearance(p[:-1], p[1:], boxes).min())
+    pc = np.asarray(points_clearance(p, boxes))
+    lower = np.minimum(pc[:-1], pc[1:]) - 0.5 * np.linalg.norm(np.diff(p, axis=0), axis=1)
+    return np.nonzero(lower <= max(level, float(pc.min())))[0]
+
+
+def polyline_clearance(path: np.ndarray, boxes: np.ndarray) -> float:
+    """Exact minimum signed clearance of the polyline through the (N, 3) points (the exact
+    segment check on the segments that can hold it: ``segments_that_matter``)."""
+    p = _as_points(path, "path")
+    if len(p) == 1 or not len(boxes):
+        return float(points_clearance(p, boxes)[0]) if len(p) == 1 else float("inf")
+    keep = segments_that_matter(p, boxes, -np.inf)
+    return float(segments_clearance(p[keep], p[keep + 1], boxes).min())

@@ -150,6 +150,20 @@ class PiecewisePolynomial:
             out[(t < 0.0) | (t > self.duration)] = 0.0
         return out
 
+    def flat_rows(self, t: np.ndarray) -> np.ndarray:
+        """(N, 17) rows of the flat outputs at the times t (N,) s: position, velocity,
+        acceleration, jerk, snap (3 each), yaw, yaw rate (the simulator's reference rows;
+        compiled: ``_trajectory_kernel``, the same values as ``evaluate`` and ``yaw``)."""
+        from quadlab.trajopt._trajectory_kernel import flat_rows_kernel
+
+        ta = np.asarray(t, dtype=float)
+        if ta.ndim != 1 or not np.all(np.isfinite(ta)):
+            raise TrajoptError("t must be an (N,) array of finite times")
+        rows = np.empty((len(ta), 17))
+        d = [np.ascontiguousarray(self._derivative_coeffs(k)) for k in range(5)]
+        flat_rows_kernel(np.asarray(self.breaks, dtype=float), float(self.duration), *d, ta, rows)
+        return rows
+
     # ----------------------------------------------------------------- evaluation
     def __call__(self, t: float | np.ndarray, order: int = 0) -> np.ndarray:
         """Same as :meth:`evaluate`."""

@@ -1,13 +1,8 @@
 """Firmware-loop flight cost: a 10 s flight in the onboard and offboard loops (the firmware's
-C code ticked at 1 kHz from Python) against the direct loop (compiled) in the same run, and
-what the Python glue around the firmware costs per tick.
-
-The per-tick split times, over the same number of ticks: the firmware's own calls alone
-(controller, power distribution and cap on fixed structs: the C floor plus SWIG's call
-overhead) and the state conversion into the firmware's structs (``set_state``), both on the
-ticks the controller computes on (Mellinger: every other one, ``FirmwareController.idle_at``),
-and the compiled plant step on every tick; the rest of a tick (reference bookkeeping, the high-level commander
-every 10 ticks, logging) is what remains of the measured flight. Medians of --repeats.
+C code ticked at 1 kHz, compiled: ``control._firmware_kernel``) against the direct loop
+(compiled, 500 Hz) in the same run; then the onboard Mellinger tick against its peer, the
+same flight ticked from Python through SWIG's accessors (``firmware.AccessorController``,
+how quadlab drove the firmware before), and the plant step alone. Medians of --repeats.
 
     python -m quadlab.experiments.benchmarks.bench_firmware [--repeats N]
 """
@@ -19,9 +14,9 @@ import argparse
 import numpy as np
 from quadlab.control import CRAZYFLIE, State
 from quadlab.control import _kernels as K
-from quadlab.control.firmware import FirmwareController, firmware_module
+from quadlab.control.firmware import AccessorController, FirmwarePlanner, firmware_module
 from quadlab.control.flight_setup import FlightSetup, Link
-from quadlab.control.loops import fly
+from quadlab.control.loops import fly, upload_rows
 from quadlab.experiments.benchmarks.timing import median_time
 from quadlab.trajopt import min_snap
 
@@ -61,51 +56,46 @@ def main(argv: list[str] | None = None) -> None:
             f"  {name:34s} {w * 1e3:8.1f} ms for {tf:.0f} s flown ({tf / w:6.1f}x real time, "
             f"{w / base:5.1f}x the direct loop)"
         )
-    # the per-tick split of the firmware loop (Mellinger onboard)
+    # the compiled tick against the same flight ticked through SWIG's accessors
     ticks = int(tf * 1000)
-    fw = firmware_module()
-    fc = FirmwareController("mellinger", CRAZYFLIE)
-    s = State.hover(np.array([0.0, 0.0, 1.0]), CRAZYFLIE.hover_rotor_speed).pack()
-    fc.set_state(s)
-    fc.set_full_state(s[0:3], np.zeros(3), np.zeros(3), np.zeros(3), 0.0, np.zeros(3))
-    m, c, sp, se, st = fc._m, fc.control, fc.setpoint, fc.sensors, fc.state
-    unc, pwm = fw.motors_thrust_uncapped_t(), fw.motors_thrust_pwm_t()
-
-    # a loop calls the controller on the ticks it computes on only (FirmwareController.idle_at:
-    # Mellinger's even ticks), so the split counts those calls over the same ticks
-    busy = [k for k in range(ticks) if not fc.idle_at(k)]
-
-    def firmware_only():
-        for k in busy:
-            fw.controllerMellinger(m, c, sp, se, st, k)
-            fw.powerDistribution(c, unc)
-            fw.powerDistributionCap(unc, pwm)
-
-    def conversion():
-        for _ in busy:
-            fc.set_state(s)
-
+    times = np.arange(ticks + 1) * 1e-3
     p = CRAZYFLIE.vector()
-    f = np.full(4, CRAZYFLIE.mass * 9.81 / 4)
     wind = np.zeros(3)
+    s0 = State.hover(np.asarray(tr.evaluate(0.0))[:3], CRAZYFLIE.hover_rotor_speed).pack()
 
-    def plant():
-        x = s
+    def accessor_flight() -> None:
+        fc = AccessorController("mellinger", CRAZYFLIE)
+        planner = FirmwarePlanner(upload_rows(tr)[0])
+        planner.start(0.0)
+        evals, valid = planner.goals(times[:ticks:10])
+        s, f = s0, np.full(4, CRAZYFLIE.mass * 9.81 / 4)
+        for k in range(ticks):
+            if k % 10 == 0 and valid[k // 10]:
+                ev = evals[k // 10]
+                fc.set_full_state(ev[0:3], ev[3:6], ev[6:9], ev[9:12], ev[15], ev[12:15])
+            if k % 2 == 0:  # Mellinger's computing ticks
+                fc.set_state(s)
+                f = CRAZYFLIE.firmware_thrust(fc.step(k))
+            s, _ = K.plant_step(s, f, p, wind, 1e-3, 1, 30.0)
+
+    def plant() -> None:
+        x, f = s0, np.full(4, CRAZYFLIE.mass * 9.81 / 4)
         for _ in range(ticks):
             x, _ = K.plant_step(x, f, p, wind, 1e-3, 1, 30.0)
 
-    total = walls["onboard:mellinger"] / ticks
-    parts = {
-        "firmware calls (controller, power distribution, cap)": median_time(firmware_only, 3)
-        / ticks,
-        "state into the firmware's structs (set_state)": median_time(conversion, 3) / ticks,
-        "plant step (compiled RK4, 1 ms)": median_time(plant, 3) / ticks,
-    }
-    print(f"per tick of onboard:mellinger: {total * 1e6:.1f} us in all")
-    for n, v in parts.items():
-        print(f"  {n:54s} {v * 1e6:6.1f} us")
+    compiled = walls["onboard:mellinger"] / ticks
+    peer = median_time(accessor_flight, args.repeats) / ticks
+    print("per tick of onboard:mellinger (the same 10 s flight):")
     print(
-        f"  {'the rest (setpoints, reading motors, logging, checks)':54s} {(total - sum(parts.values())) * 1e6:6.1f} us"
+        f"  {'compiled tick (fly: the whole flight, logging included)':62s} {compiled * 1e6:6.1f} us"
+    )
+    print(
+        f"  {'through SWIG accessors (AccessorController, the tick loop only)':62s} "
+        f"{peer * 1e6:6.1f} us ({peer / compiled:4.1f}x)"
+    )
+    print(
+        f"  {'the plant step alone, called from Python (compiled RK4, 1 ms)':62s} "
+        f"{median_time(plant, 3) / ticks * 1e6:6.1f} us"
     )
 
 

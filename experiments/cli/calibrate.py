@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--refine",
         action="store_true",
         help="then fit the motor lag, inertia and rotor drag to closed-loop replays of the "
-        "training flights (needs the firmware bindings; minutes)",
+        "training flights (needs the firmware bindings; about 20 s on 24 flights)",
     )
     p.add_argument(
         "--no-tracking",

@@ -423,3 +423,22 @@ def test_without_the_firmware_the_calibration_skips_the_tracking_scale_and_says_
     err = capsys.readouterr().err
     assert "tracking scale not fitted" in err and "pip install ../shared/crazyflie-firmware/" in err
     assert json.loads(out.read_text())["tracking_scale"] is None
+
+
+def test_a_replay_that_loses_control_stops_and_says_so(firmware, flight_log):
+    """A plant whose motors lag 0.3 s (four times the Crazyflie's) cannot follow the
+    Mellinger flight's attitude commands: the compiled replay stops at the sample after the
+    one that diverged (upside down or faster than RUNAWAY_SPEED) and says so; its states are
+    finite up to there. Measured: 931 samples, 0.93 s into the airborne phase."""
+    from quadlab.control import CRAZYFLIE
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.replay import replay
+
+    rec = read_log(flight_log(NB + "mellinger_B9_trefoil_slow_rep1.csv.gz"))
+    res = replay(rec, plant=CRAZYFLIE.with_changes(motor_time_constant=0.3), duration=8.0)
+    assert res.diverged
+    assert 0.3 < res.window[1] - res.window[0] < 3.0
+    assert len(res.t) == len(res.states) == len(res.thrusts)
+    assert np.all(np.isfinite(res.states[:-1]))
+    calm = replay(rec, duration=8.0)
+    assert not calm.diverged and calm.window[1] - calm.window[0] == pytest.approx(8.0, abs=2e-3)

@@ -171,3 +171,45 @@ def test_batch_is_ordered_and_identical_across_processes():
     assert not np.array_equal(serial[0].states, serial[1].states)
     with pytest.raises(ControlError, match="trajectory"):
         simulate_batch([{"world": None}])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_flown_clearance_checks_few_segments_exactly_and_misses_none(seed):
+    """``simulator._first_contact`` computes the exact clearance only of segments whose
+    Lipschitz bound falls under the least point's clearance (or the contact radius): on a
+    random walk that hovers beside a 2 cm wall and may cross it, its least clearance and
+    first contact are those of every segment checked exactly (maps.segments_clearance), to
+    1e-12 m, at contact radii 0 and 0.1 m; at radius 0 (the certificate's) it checked at most
+    a tenth of the segments exactly."""
+    from quadlab.control import simulator
+    from quadlab.maps.clearance import segments_clearance
+
+    rng = np.random.default_rng(seed)
+    world = world_from_dict(
+        {
+            "bounds": {"extents": [-2, 2, -2, 2, 0, 2]},
+            "blocks": [{"extents": [0.3, 0.32, -1, 1, 0, 2]}],
+        }
+    )
+    fast = np.cumsum(rng.normal(0, 0.004, (1500, 3)), axis=0) + np.array([0.1, 0.0, 1.0])
+    hover = fast[-1] + rng.normal(0, 2e-4, (3000, 3))  # sub-mm steps, near the wall
+    pos = np.vstack([fast, hover])
+    every = segments_clearance(pos[:-1], pos[1:], world.obstacles)
+    real = simulator.segments_clearance
+    for radius in (0.0, 0.1):
+        calls = []
+
+        def counted(a, b, boxes, calls=calls):
+            calls.append(len(a))
+            return real(a, b, boxes)
+
+        simulator.segments_clearance = counted
+        try:
+            got, first = simulator._first_contact(world, pos, radius)
+        finally:
+            simulator.segments_clearance = real
+        assert got == pytest.approx(every.min(), abs=1e-12)
+        hits = np.nonzero(every < radius)[0]
+        assert first == (int(hits[0]) if len(hits) else None)
+        if radius == 0.0:
+            assert sum(calls) <= 0.1 * (len(pos) - 1)

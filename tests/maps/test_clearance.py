@@ -120,3 +120,21 @@ def test_fcl_handles_degenerate_boxes():
     p = np.array([[2.0, 1.0, 1.0]])
     assert chk.points_distance(p)[0] == pytest.approx(1.0, abs=1e-6)
     assert w.clearance(p)[0] == pytest.approx(1.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 400), st.floats(1e-4, 0.3))
+def test_the_polyline_clearance_is_every_segments_least(seed, n, step):
+    """``polyline_clearance`` checks exactly only the segments that can hold the least
+    clearance (``segments_that_matter``, a 1-Lipschitz bound): on random walks of n points
+    and steps of up to ``step`` m among random boxes (a 2 cm wall among them) it equals the
+    least of every segment checked exactly, to 1e-12 m."""
+    rng = np.random.default_rng(seed)
+    lo = rng.uniform(-1, 1, (4, 3))
+    boxes = np.column_stack(
+        [lo[:, 0], lo[:, 0] + 0.4, lo[:, 1], lo[:, 1] + 0.4, lo[:, 2], lo[:, 2] + 0.4]
+    )
+    boxes = np.vstack([boxes, [0.0, 0.02, -1, 1, -1, 1]])
+    path = np.cumsum(rng.uniform(-step, step, (n, 3)), axis=0)
+    every = segments_clearance(path[:-1], path[1:], boxes).min()
+    assert polyline_clearance(path, boxes) == pytest.approx(every, abs=1e-12)

@@ -89,8 +89,10 @@ def test_an_unknown_method_is_named():
 @given(st.floats(1e-4, 1.0), st.floats(1e-4, 2.0))
 def test_the_smoothed_exact_penalty_and_its_derivative(mu, v):
     """phi(v) for mu > 0 against a central difference of itself, continuous with its
-    derivative at v = mu (value mu / 2, slope 1), and the cubic at mu = 0."""
-    h = 1e-7 * mu
+    derivative at v = mu (value mu / 2, slope 1), and the cubic at mu = 0. (The step scales
+    with the larger of mu and v: at v = 2, mu = 1e-4 a step of 1e-7 mu drowned in rounding,
+    4e-5 of the slope.)"""
+    h = 1e-6 * max(mu, v)
     der = _phi(v, mu)[1]
     fd = (_phi(v + h, mu)[0] - _phi(max(v - h, 1e-300), mu)[0]) / (2 * h)
     assert der == pytest.approx(fd, rel=1e-5, abs=1e-6)

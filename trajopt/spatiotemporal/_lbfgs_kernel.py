@@ -21,8 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from quadlab.maps._kernel_cache import refresh_cache
+from quadlab.trajopt.spatiotemporal import _minco_kernel, _penalty_kernel
 from quadlab.trajopt.spatiotemporal._minco_kernel import band_values, gbtrf, gbtrs, implicit_dT
 from quadlab.trajopt.spatiotemporal._penalty_kernel import corridor_penalty
+
+# the solve inlines the MINCO and penalty kernels: a change there recompiles it
+refresh_cache(__file__, [_minco_kernel.__file__, _penalty_kernel.__file__])
 
 
 @njit(cache=True)
