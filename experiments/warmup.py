@@ -1,8 +1,8 @@
 """Compiling quadlab's kernels ahead of the first real job, and saying so.
 
-The numba kernels (clearance, grid search, closed-form QP, the corridor penalty, the
-simulation loop, the firmware loops' tick where the bindings are installed) are compiled
-on their first call after installation and cached beside their modules; later processes
+The numba kernels (clearance, grid search, closed-form QP and its input scan, the corridor
+penalty, the simulation loop, the firmware loops' tick where the bindings are installed) are
+compiled on their first call after installation and cached beside their modules; later processes
 load them in well under a second. A first ``quadlab compare`` would otherwise sit silently
 for about 30-40 s on its first row (and each worker process would compile them again).
 """
@@ -19,6 +19,7 @@ KERNELS = {
     "quadlab.maps._clearance_kernel": "points_clearance_kernel",
     "quadlab.planners._search_kernel": "best_first_search",
     "quadlab.trajopt.qp._closed_form_kernel": "_r4",
+    "quadlab.trajopt.qp._problem_kernel": "first_fault",
     "quadlab.control._kernels": "simulate_loop",
     "quadlab.trajopt._trajectory_kernel": "flat_rows_kernel",
     "quadlab.trajopt.spatiotemporal._penalty_kernel": "corridor_penalty",

@@ -80,11 +80,9 @@ class PiecewisePolynomial:
         """Construct from arrays quadlab itself computed (float64, right shapes, finite),
         skipping the checks; public input goes through the normal constructor."""
         obj = object.__new__(cls)
-        breaks.flags.writeable = False
-        coeffs.flags.writeable = False
-        object.__setattr__(obj, "breaks", breaks)
-        object.__setattr__(obj, "coeffs", coeffs)
-        object.__setattr__(obj, "_dcache", {})
+        breaks.setflags(write=False)
+        coeffs.setflags(write=False)
+        vars(obj).update(breaks=breaks, coeffs=coeffs, _dcache={})  # frozen: no __setattr__
         return obj
 
     # ----------------------------------------------------------------- shape

@@ -17,10 +17,8 @@ import statistics
 import time
 
 import numpy as np
-from quadlab.trajopt.basis import endpoint_hessian
 from quadlab.trajopt.qp import MinDerivativeProblem, solve
 from quadlab.trajopt.qp._closed_form_kernel import closed_form
-from quadlab.trajopt.qp.closed_form import _ainv, _gauss
 
 SIZES = (5, 10, 20, 50, 100, 1000, 10000)
 
@@ -65,9 +63,9 @@ def main(argv: list[str] | None = None) -> None:
         "--budget", type=float, default=2.0, help="seconds of repeats per method and size"
     )
     args = ap.parse_args(argv)
-    hd, ainv, z = np.asarray(endpoint_hessian(4)), _ainv(4), np.zeros((3, 3))
+    z = np.zeros((3, 3))
     w, t = waypoints(5)
-    closed_form(t, w, z, z, hd, ainv, *_gauss(4), 4)  # compile / load outside the timings
+    closed_form(t, w, z, z, 4)  # compile / load outside the timings
     try:
         import spline_trajectory as stj
     except ImportError:
@@ -100,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
             lambda: solve(MinDerivativeProblem(w, t, 4)), args.budget
         )
         rows["quadlab closed form (kernel)"] = timed(
-            lambda: closed_form(t, w, z, z, hd, ainv, *_gauss(4), 4), args.budget
+            lambda: closed_form(t, w, z, z, 4), args.budget
         )
         if n <= peer_cap["quadlab osqp"]:
             rows["quadlab osqp"] = timed(

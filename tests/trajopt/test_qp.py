@@ -213,7 +213,15 @@ def test_inequalities_need_a_qp_backend_and_are_respected():
         ({"durations": np.array([1.0, 0.0])}, r"durations\[1\]"),
         ({"order": 0}, "order"),
         ({"start_derivatives": np.zeros((2, 3))}, r"start_derivatives: expected shape \(3, 3\)"),
-        ({"waypoints": np.array([[0, 0, 0], [1, np.inf, 0], [2, 0, 0]])}, "finite"),
+        ({"waypoints": np.array([[0, 0, 0], [1, np.inf, 0], [2, 0, 0]])}, r"finite \(row 1\)"),
+        ({"waypoints": np.array([[0, 0, 0], [1, 0, 0], [2, np.nan, 0]])}, r"finite \(row 2\)"),
+        ({"durations": np.array([1.0, np.nan])}, r"durations: values must be finite.*\[1\]"),
+        ({"durations": np.array([np.inf, 1.0])}, r"durations: values must be finite.*\[0\]"),
+        ({"durations": np.array([1.0, -2.0])}, r"durations\[1\] = -2.0"),
+        ({"waypoints": [[0, 0, 0]], "durations": np.ones(0)}, "at least 2 points"),
+        ({"order": True}, "order"),
+        ({"order": 7}, "order"),
+        ({"end_derivatives": np.zeros(3)}, r"end_derivatives: expected shape \(3, 3\)"),
     ],
 )
 def test_problem_checks_input_at_construction(kwargs, words):
@@ -251,3 +259,36 @@ def test_an_infeasible_problem_is_a_solver_error_from_each_qp_backend(backend):
     with pytest.raises(SolverError, match=rf"{name}.*(status|failed)") as info:
         solve(bad, backend)
     assert "\n" not in str(info.value)
+
+
+def test_problem_and_solution_are_read_only_copies():
+    """The problem copies its arrays (a caller's later change does not reach it) and makes
+    them read-only, as do the solved trajectory's; the written-out constructors keep the
+    frozen dataclasses' fields and refuse assignment."""
+    import dataclasses
+
+    w = np.array([[0, 0, 0], [1, 0, 0], [2, 1, 0]], float)
+    t = np.ones(2)
+    p = MinDerivativeProblem(w, t)
+    w[1, 0], t[0] = 9.0, 5.0
+    assert p.waypoints[1, 0] == 1.0 and p.durations[0] == 1.0
+    assert not p.waypoints.flags.writeable and not p.durations.flags.writeable
+    assert p.start_derivatives.shape == (3, 3) and not p.start_derivatives.any()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.order = 3
+    q = dataclasses.replace(p, durations=np.array([2.0, 1.0]))
+    assert q.durations[0] == 2.0 and q.waypoints[1, 0] == 1.0
+    sol = solve(p)
+    assert [f.name for f in dataclasses.fields(sol)] == [
+        "trajectory",
+        "cost",
+        "backend",
+        "solve_time",
+        "status",
+    ]
+    assert sol.backend == "closed_form" and sol.status == "solved" and sol.solve_time >= 0
+    assert not sol.trajectory.coeffs.flags.writeable
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sol.cost = 0.0
+    with pytest.raises(TrajoptError, match="backend"):
+        solve(p, 3)

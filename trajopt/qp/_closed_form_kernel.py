@@ -13,13 +13,39 @@ The optimal cost is the quadrature of the solved pieces' squared r-th derivative
 not the identity J = f^T H_ff f - u^T y, which cancels.
 
 The body is generic in r; one small compiled entry per r passes r as a constant so that
-LLVM unrolls the block loops (twice as fast as a runtime r).
+LLVM unrolls the block loops (twice as fast as a runtime r), and compiles in that order's
+constant matrices (the normalised Hessian, the inverse endpoint matrix, the Gauss nodes and
+weights, from ``trajopt.basis``), so a call passes only the problem's own arrays and the
+outputs to fill: at ten segments the call's fixed cost is as large as its arithmetic.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from quadlab.maps._kernel_cache import refresh_cache
+from quadlab.trajopt import basis
+
+# the entries compile in constants computed by basis.py: recompile when it changes
+refresh_cache(__file__, [basis.__file__])
+
+ORDERS = range(1, 7)
+"""The derivative orders r with a compiled entry."""
+
+
+def _gauss(r: int) -> tuple[np.ndarray, np.ndarray]:
+    """r-point Gauss-Legendre nodes on [0, 1] and weights summing to 1 (exact for the
+    squared r-th derivative of a degree 2r - 1 piece)."""
+    x, w = np.polynomial.legendre.leggauss(r)
+    return (x + 1.0) / 2.0, w / 2.0
+
+
+# per order r (index r - 1): (2r, 2r) normalised Hessian and inverse endpoint matrix, (r,)
+# Gauss nodes and weights; numba freezes these global tuples into each entry at compile time
+_HD = tuple(np.array(basis.endpoint_hessian(r)) for r in ORDERS)
+_AINV = tuple(np.linalg.inv(basis.endpoint_matrix(r)) for r in ORDERS)
+_NODES = tuple(_gauss(r)[0] for r in ORDERS)
+_WEIGHTS = tuple(_gauss(r)[1] for r in ORDERS)
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -160,7 +186,8 @@ def _cost(breaks, coeffs, r, nodes, weights):
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, r):
+def _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, r):
+    hd, ainv, nodes, weights = _HD[r - 1], _AINV[r - 1], _NODES[r - 1], _WEIGHTS[r - 1]
     m = durations.shape[0]
     n = 2 * r
     d = np.empty((m + 1, r, 3))  # derivatives of orders 0..r-1 at every knot
@@ -172,9 +199,7 @@ def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights,
             d[0, k + 1, ax] = start_d[k, ax]
             d[m, k + 1, ax] = end_d[k, ax]
     _solve_free(durations, d, hd, r)
-    breaks = np.empty(m + 1)
     breaks[0] = 0.0
-    coeffs = np.empty((m, n, 4))
     en = np.empty((n, 3))
     for i in range(m):
         for k in range(n):
@@ -197,38 +222,40 @@ def _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights,
                     s += ainv[p, q] * en[q, ax]
                 coeffs[i, p, ax] = s * ik
             ik *= inv
-    return breaks, coeffs, _cost(breaks, coeffs, r, nodes, weights)
+    return _cost(breaks, coeffs, r, nodes, weights)
 
 
-# One compiled entry per order: r is a constant inside each, so the block loops unroll.
+# One compiled entry per order: r is a constant inside each, so the block loops unroll and
+# the order's constants are compiled in. Each fills breaks (M + 1,) and coeffs (M, 2r, 4)
+# and returns the cost.
 @njit(cache=True, fastmath=True)
-def _r1(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 1)
-
-
-@njit(cache=True, fastmath=True)
-def _r2(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 2)
+def _r1(durations, waypoints, start_d, end_d, breaks, coeffs):
+    return _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, 1)
 
 
 @njit(cache=True, fastmath=True)
-def _r3(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 3)
+def _r2(durations, waypoints, start_d, end_d, breaks, coeffs):
+    return _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, 2)
 
 
 @njit(cache=True, fastmath=True)
-def _r4(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 4)
+def _r3(durations, waypoints, start_d, end_d, breaks, coeffs):
+    return _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, 3)
 
 
 @njit(cache=True, fastmath=True)
-def _r5(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 5)
+def _r4(durations, waypoints, start_d, end_d, breaks, coeffs):
+    return _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, 4)
 
 
 @njit(cache=True, fastmath=True)
-def _r6(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights):
-    return _closed_form(durations, waypoints, start_d, end_d, hd, ainv, nodes, weights, 6)
+def _r5(durations, waypoints, start_d, end_d, breaks, coeffs):
+    return _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, 5)
+
+
+@njit(cache=True, fastmath=True)
+def _r6(durations, waypoints, start_d, end_d, breaks, coeffs):
+    return _closed_form(durations, waypoints, start_d, end_d, breaks, coeffs, 6)
 
 
 _ENTRIES = (None, _r1, _r2, _r3, _r4, _r5, _r6)
@@ -239,25 +266,22 @@ def closed_form(
     waypoints: np.ndarray,
     start_d: np.ndarray,
     end_d: np.ndarray,
-    hd: np.ndarray,
-    ainv: np.ndarray,
-    nodes: np.ndarray,
-    weights: np.ndarray,
     r: int,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Minimum-derivative trajectory with fixed positions and end derivatives.
 
     Args:
-        durations: (M,) segment times, s (> 0, checked by the caller).
-        waypoints: (M + 1, 3) positions, m.
-        start_d, end_d: (r - 1, 3) derivatives of orders 1..r-1 at the ends.
-        hd: (2r, 2r) cost Hessian in normalised endpoint derivatives.
-        ainv: (2r, 2r) inverse of the normalised endpoint matrix.
-        nodes, weights: (r,) Gauss-Legendre nodes on [0, 1] and weights summing to 1.
+        durations: (M,) segment times, s (float64, > 0, checked by the caller).
+        waypoints: (M + 1, 3) positions, m (float64, finite).
+        start_d, end_d: (r - 1, 3) derivatives of orders 1..r-1 at the ends (float64).
         r: derivative order, 1..6.
 
     Returns:
         (breaks (M + 1,) s; coefficients (M, 2r, 4) in ascending powers of local time, the
         last axis x, y, z and a zero yaw; the cost summed over the axes).
     """
-    return _ENTRIES[r](durations, waypoints, start_d, end_d, hd, ainv, nodes, weights)
+    m = durations.shape[0]
+    breaks = np.empty(m + 1)
+    coeffs = np.empty((m, 2 * r, 4))
+    cost = _ENTRIES[r](durations, waypoints, start_d, end_d, breaks, coeffs)
+    return breaks, coeffs, cost

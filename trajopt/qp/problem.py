@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 from math import isfinite
+from types import ModuleType
 
 import numpy as np
 from quadlab.trajopt.errors import TrajoptError
@@ -38,6 +39,14 @@ def _array(name: str, value: object, shape: tuple[int | None, ...]) -> np.ndarra
         raise TrajoptError(f"{name}: values must be finite")
     a.flags.writeable = False
     return a
+
+
+@lru_cache(maxsize=1)
+def _scan() -> ModuleType:
+    """The compiled input scan (imported on first use: numba is a heavy import)."""
+    from quadlab.trajopt.qp import _problem_kernel
+
+    return _problem_kernel
 
 
 @lru_cache(maxsize=8)
@@ -103,9 +112,10 @@ class LinearConstraints:
         )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class MinDerivativeProblem:
-    """A minimum-derivative trajectory problem (see the module docstring).
+    """A minimum-derivative trajectory problem (see the module docstring), checked at
+    construction.
 
     Attributes:
         waypoints: (M + 1, 3) positions, m.
@@ -117,6 +127,8 @@ class MinDerivativeProblem:
         free_waypoints: optional (M + 1,) bool mask of interior waypoints whose position is
             not fixed (only continuous; constrain it with ``constraints``, e.g. a corridor);
             the given position is then only a guess. The ends are always fixed.
+
+    The arrays are read-only float64 copies of the arguments.
     """
 
     waypoints: np.ndarray
@@ -127,24 +139,49 @@ class MinDerivativeProblem:
     constraints: LinearConstraints | None = None
     free_waypoints: np.ndarray | None = None
 
-    def __post_init__(self) -> None:
-        r = self.order
+    def __init__(
+        self,
+        waypoints: object,
+        durations: object,
+        order: int = 4,
+        start_derivatives: object | None = None,
+        end_derivatives: object | None = None,
+        constraints: LinearConstraints | None = None,
+        free_waypoints: object | None = None,
+    ) -> None:
+        # written out rather than generated: at ten segments the generated frozen __init__
+        # and three numpy reductions cost several closed-form solves (bench_minsnap)
+        r = order
         if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or not 1 <= r <= 6:
             raise TrajoptError(f"order: expected an integer 1..6, got {r!r}")
-        w = _array("waypoints", self.waypoints, (None, 3))
+        r = int(r)
+        w = np.array(waypoints, dtype=float)
+        if w.ndim != 2 or w.shape[1] != 3:
+            raise TrajoptError(f"waypoints: expected shape (N, 3), got {w.shape}")
         if len(w) < 2:
             raise TrajoptError(f"waypoints: expected at least 2 points, got {len(w)}")
-        t = _array("durations", self.durations, (len(w) - 1,))
-        if t.min() <= 0:
-            i = int(np.argmax(t <= 0))
+        t = np.array(durations, dtype=float)
+        if t.shape != (len(w) - 1,):
+            raise TrajoptError(f"durations: expected shape ({len(w) - 1},), got {t.shape}")
+        k = _scan()
+        kind, i = k.first_fault(w, t)
+        if kind == k.WAYPOINT_NOT_FINITE:
+            raise TrajoptError(f"waypoints: values must be finite (row {i})")
+        if kind == k.DURATION_NOT_FINITE:
+            raise TrajoptError(f"durations: values must be finite (durations[{i}] = {t[i]})")
+        if kind == k.DURATION_NOT_POSITIVE:
             raise TrajoptError(f"durations[{i}] = {t[i]}: every segment time must be > 0 s")
-        object.__setattr__(self, "waypoints", w)
-        object.__setattr__(self, "durations", t)
-        object.__setattr__(self, "order", int(r))
-        for name in ("start_derivatives", "end_derivatives"):
-            v = getattr(self, name)
-            object.__setattr__(self, name, _rest(r) if v is None else _array(name, v, (r - 1, 3)))
-        f = self.free_waypoints
+        w.setflags(write=False)
+        t.setflags(write=False)
+        if start_derivatives is None:
+            start = _rest(r)
+        else:
+            start = _array("start_derivatives", start_derivatives, (r - 1, 3))
+        if end_derivatives is None:
+            end = _rest(r)
+        else:
+            end = _array("end_derivatives", end_derivatives, (r - 1, 3))
+        f = free_waypoints
         if f is not None:
             f = np.asarray(f)
             if f.shape != (len(w),) or f.dtype != bool:
@@ -153,8 +190,8 @@ class MinDerivativeProblem:
                 )
             if f[0] or f[-1]:
                 raise TrajoptError("free_waypoints: the first and last waypoints must stay fixed")
-            object.__setattr__(self, "free_waypoints", f.copy())
-        c = self.constraints
+            f = f.copy()
+        c = constraints
         if c is not None:
             if not isinstance(c, LinearConstraints):
                 raise TrajoptError("constraints: expected LinearConstraints")
@@ -165,6 +202,16 @@ class MinDerivativeProblem:
                 raise TrajoptError("constraints.tau: times must lie within their segment")
             if np.any(c.order > 2 * r - 1):
                 raise TrajoptError(f"constraints.order: at most {2 * r - 1} for degree {2 * r - 1}")
+        # frozen: one update of the instance dict in place of seven object.__setattr__ calls
+        vars(self).update(
+            waypoints=w,
+            durations=t,
+            order=r,
+            start_derivatives=start,
+            end_derivatives=end,
+            constraints=c,
+            free_waypoints=f,
+        )
 
     @property
     def degree(self) -> int:

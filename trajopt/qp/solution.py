@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from quadlab.trajopt.trajectory import PiecewisePolynomial
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class QPSolution:
     """A solved minimum-derivative problem.
 
@@ -24,3 +24,17 @@ class QPSolution:
     backend: str
     solve_time: float
     status: str = "solved"
+
+    def __init__(
+        self,
+        trajectory: PiecewisePolynomial,
+        cost: float,
+        backend: str,
+        solve_time: float,
+        status: str = "solved",
+    ) -> None:
+        # frozen: one update of the instance dict, not five object.__setattr__ calls (the
+        # generated __init__ costs a third of a ten-segment closed-form solve)
+        vars(self).update(
+            trajectory=trajectory, cost=cost, backend=backend, solve_time=solve_time, status=status
+        )

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import lru_cache
+from importlib import import_module
+
 from quadlab.trajopt.errors import TrajoptError
 from quadlab.trajopt.qp.problem import MinDerivativeProblem
 from quadlab.trajopt.qp.solution import QPSolution
@@ -11,27 +15,24 @@ BACKENDS = ("closed_form", "osqp", "cvxpy", "clarabel")
 readable reference), clarabel (sparse QP, interior point)."""
 
 
+@lru_cache(maxsize=len(BACKENDS))
+def _backend(name: str) -> Callable[[MinDerivativeProblem], QPSolution]:
+    """The solve function of backend ``name``, imported on first use (osqp and cvxpy are
+    heavy imports)."""
+    if name not in BACKENDS:
+        raise TrajoptError(f"unknown backend {name!r} (expected one of {BACKENDS})")
+    module = import_module(
+        f"quadlab.trajopt.qp.{name}" + ("" if name == "closed_form" else "_backend")
+    )
+    return getattr(module, f"solve_{name}")
+
+
 def solve(problem: MinDerivativeProblem, backend: str | None = None) -> QPSolution:
     """Solve ``problem``. Default backend: closed_form without inequalities, else osqp."""
-    has_ineq = problem.constraints is not None and len(problem.constraints) > 0
-    has_ineq = has_ineq or (
-        problem.free_waypoints is not None and bool(problem.free_waypoints.any())
-    )
-    name = backend or ("osqp" if has_ineq else "closed_form")
-    if name == "closed_form":
-        from quadlab.trajopt.qp.closed_form import solve_closed_form
-
-        return solve_closed_form(problem)
-    if name == "osqp":
-        from quadlab.trajopt.qp.osqp_backend import solve_osqp
-
-        return solve_osqp(problem)
-    if name == "clarabel":
-        from quadlab.trajopt.qp.clarabel_backend import solve_clarabel
-
-        return solve_clarabel(problem)
-    if name == "cvxpy":
-        from quadlab.trajopt.qp.cvxpy_backend import solve_cvxpy
-
-        return solve_cvxpy(problem)
-    raise TrajoptError(f"unknown backend {name!r} (expected one of {BACKENDS})")
+    if backend is None:
+        c, free = problem.constraints, problem.free_waypoints
+        has_ineq = (c is not None and len(c) > 0) or (free is not None and bool(free.any()))
+        backend = "osqp" if has_ineq else "closed_form"
+    elif not isinstance(backend, str):
+        raise TrajoptError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+    return _backend(backend)(problem)
