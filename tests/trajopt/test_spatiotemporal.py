@@ -3,6 +3,7 @@ computations, its problem's checks, and solved trajectories re-checked by the ma
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
@@ -188,6 +189,65 @@ def test_least_durations_bound_their_pieces():
     assert np.all(sol.durations >= problem.min_duration * (1 - 1e-12))
     assert check_solution(slow, sol.trajectory, sol.budget) == ""
     assert sol.trajectory.duration >= 0.99 * free.trajectory.duration
+
+
+def _weight_runs(monkeypatch) -> list[tuple[float, bool]]:
+    """Records (weight, ended by the stall stop) of each L-BFGS-B run of the next solves."""
+    import scipy.optimize
+
+    runs: list[tuple[float, bool]] = []
+    minimize = scipy.optimize.minimize
+
+    def recorded(fun, *args, **kwargs):
+        res = minimize(fun, *args, **kwargs)
+        runs.append((fun.__defaults__[0], kwargs["callback"].stalled))
+        return res
+
+    monkeypatch.setattr(scipy.optimize, "minimize", recorded)
+    return runs
+
+
+def test_a_weights_round_ends_where_the_stall_stop_ends_it(monkeypatch):
+    # L-BFGS-B is restarted only after its own relative test: a run that the stall stop
+    # ended (STALL_ITERATIONS that gained less than STALL_GAIN) is the weight's last, so
+    # no weight has a run after a stalled one; the weights run in their order
+    from quadlab.trajopt.spatiotemporal.lbfgs_backend import WEIGHTS
+
+    runs = _weight_runs(monkeypatch)
+    _, joins, problem = _lab_problem(world="lab_maze_3")
+    solve_corridor(problem, joins=joins)
+    weights = [w for w, _ in runs]
+    assert sorted(set(weights)) == list(WEIGHTS) and weights == sorted(weights)
+    assert any(stalled for _, stalled in runs)  # the rule is exercised
+    for (w, stalled), (w_next, _) in itertools.pairwise(runs):
+        assert not stalled or w_next > w
+
+
+def test_a_warm_re_solve_starts_at_the_warm_weights(monkeypatch):
+    # from given durations the continuation skips the soft first weight (WARM_WEIGHTS); a
+    # re-solve of the solved problem from its own solution stays within 0.5 % of its time
+    # in fewer iterations than the cold solve; weights= overrides either default
+    from quadlab.trajopt.spatiotemporal.lbfgs_backend import WARM_WEIGHTS, WEIGHTS
+
+    runs = _weight_runs(monkeypatch)
+    _, joins, problem = _lab_problem(world="lab_maze_3")
+    cold = solve_corridor(problem, joins=joins)
+    assert {w for w, _ in runs} == set(WEIGHTS)
+    runs.clear()
+    warm = solve_corridor(problem, joins=cold.trajectory.joins, durations=cold.durations)
+    assert {w for w, _ in runs} == set(WARM_WEIGHTS) and WEIGHTS[0] not in WARM_WEIGHTS
+    assert warm.iterations < cold.iterations
+    assert warm.trajectory.duration == pytest.approx(cold.trajectory.duration, rel=5e-3)
+    runs.clear()
+    solve_corridor(problem, joins=joins, durations=cold.durations, weights=(1e6,))
+    assert {w for w, _ in runs} == {1e6}
+
+
+@pytest.mark.parametrize("weights", [(), (1e3, 1e1), (-1.0,), (np.inf,), ("soft",), ((1, 2),)])
+def test_bad_penalty_weights_are_named(weights):
+    _, joins, problem = _lab_problem()
+    with pytest.raises(TrajoptError, match="weights: expected one or more finite positive"):
+        solve_corridor(problem, joins=joins, weights=weights)
 
 
 def test_a_result_past_a_dynamic_limit_is_slowed_uniformly_into_it():

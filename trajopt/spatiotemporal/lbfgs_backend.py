@@ -26,12 +26,11 @@ It is minimised under rising penalty weights (``WEIGHTS``) by one of two methods
   bounding them through a sine map onto the overlap, as GCOPTER does, left maze_2022_3 at
   3.04 s against 2.81 s free), T = T_min + e^tau, the upper bound checked on the result.
   20-80 us an iteration. Over the 34 maps of tests/regression (the flight-ready loop,
-  report set) the whole loop runs 3.8x faster (17 s against 65 s on this 2-core
-  machine) to the same flights: median ratio 1.000, mean +0.4 %, -1 % to +6 %. Not yet
-  the default: four maps fly 2-6 % slower (maze_2024_2 +6.4 %, lab_maze_3 +3.2 %,
-  test_lab_1 +2.9 %, test_forest +2.3 %; maze_2024_2's trajectory is shorter, 2.367
-  against 2.376 s, but its nominal flight settles later at the goal) and maze_2026_2 keeps
-  3 cm less clearance (certified).
+  report set) the whole loop took 26 s against L-BFGS-B's 33 s (one after the other on
+  this 2-core machine, 2026-12-23; 17 s against 65 s before L-BFGS-B's rounds stopped at
+  their stall stop), to flights of median ratio 1.000, mean +0.15 %, -7.7 % to +6.6 %.
+  Not yet the default: four maps fly 2.5-6.6 % slower (maze_2024_2 +6.6 %, lab_maze_3
+  +4.4 %, test_lab_1 +3.1 %, test_maze +2.5 %).
 
 The penalties act on constraints tightened by ``TIGHTENING``, so what a finite weight leaves
 of a violation falls inside the true constraints; the result is then checked against the
@@ -65,6 +64,16 @@ lets the first round find the trajectory's shape before the penalties stiffen th
 against (1e3, 1e6) at the same 2000 iterations per weight, maze_2022_3 (19 pieces) solves
 to 2.93 s instead of 3.10 s and pillar_forest (14) to 5.42 s instead of 5.62 s; maps of up
 to 9 pieces converge to within 1 ms of the same durations."""
+WARM_WEIGHTS = (1e3, 1e6)
+"""The continuation's weights for a re-solve from given durations (the flight-ready loop's
+arrival and tightening rounds): the shape is known, so the soft first weight, which would
+only let the solution drift off it, is skipped. With the stall stop's rule of
+``_scipy_lbfgsb`` this took the flight-ready loop (report set) from 107,593 to 73,880
+iterations over the 34 maps of tests/regression and from 70,889 to 52,360 over the generated
+mazes ``maps.generate.lab_maze(0..49)``, all still flight-ready, flights -2 % to +8 %
+(median ratio 1.000, mean +0.3 % and +0.4 %; maze_2026_2 +8 %, its rounds take another
+path: a round that lost control lowers the tilt limit and the tighter round then passes
+with 15 cm to spare)."""
 RESTART_GAIN = 1e-4
 """s: L-BFGS-B is restarted from its result while a restart lowers the objective by more."""
 STALL_ITERATIONS = 100
@@ -83,11 +92,13 @@ class _StallStop:
 
     def __init__(self) -> None:
         self.values: list[float] = []
+        self.stalled = False
 
     def __call__(self, intermediate_result: object) -> None:
         self.values.append(float(intermediate_result.fun))  # type: ignore[attr-defined]
         v = self.values
         if len(v) > STALL_ITERATIONS and v[-STALL_ITERATIONS - 1] - v[-1] < STALL_GAIN:
+            self.stalled = True
             raise StopIteration
 
 
@@ -219,6 +230,7 @@ def solve_corridor(
     durations: np.ndarray | None = None,
     max_iterations: int = 6000,
     method: str | None = None,
+    weights: tuple[float, ...] | None = None,
 ) -> CorridorSolution:
     """Solve ``problem`` (see the module's docstring).
 
@@ -240,6 +252,8 @@ def solve_corridor(
             moves the optimiser's path and the result by up to 1.5 % (maze_2022_3: 2.916 s
             with numpy's small products in the kernel, 2.962 s with its loops, at 2000).
         method: one of METHODS (see the module's docstring).
+        weights: the penalty weights of the continuation, rising (default WEIGHTS from
+            cold, WARM_WEIGHTS when ``durations`` are given).
 
     Raises:
         SolverError: the optimiser failed or diverged, a duration left its bound, or the
@@ -252,13 +266,16 @@ def solve_corridor(
     constants = _kernel_constants(p)
     q0, T0 = _initial(p, joins, durations)
     method = method or DEFAULT_METHOD
+    weights = _checked_weights(
+        (WEIGHTS if durations is None else WARM_WEIGHTS) if weights is None else weights
+    )
     if method == "lbfgsb":
         T, c, f, iterations, converged, message = _scipy_lbfgsb(
-            p, q0, T0, constants, max_iterations
+            p, q0, T0, constants, max_iterations, weights
         )
     elif method == "compiled":
         T, c, f, iterations, converged, message = _compiled_lbfgs(
-            p, q0, T0, constants, max_iterations
+            p, q0, T0, constants, max_iterations, weights
         )
     else:
         raise TrajoptError(f"unknown corridor method {method!r} (expected one of {METHODS})")
@@ -291,12 +308,37 @@ def solve_corridor(
     )
 
 
+def _checked_weights(weights: object) -> tuple[float, ...]:
+    """``weights`` as a tuple of floats, or TrajoptError: one or more finite positive
+    penalty weights, rising."""
+    try:
+        w = np.asarray(weights, dtype=float)
+    except (TypeError, ValueError):
+        w = np.array([np.nan])
+    if (
+        w.ndim != 1
+        or w.size == 0
+        or not np.all(np.isfinite(w) & (w > 0))
+        or np.any(np.diff(w) <= 0)
+    ):
+        raise TrajoptError(
+            f"weights: expected one or more finite positive penalty weights, rising; got {weights!r}"
+        )
+    return tuple(float(x) for x in w)
+
+
 def _scipy_lbfgsb(
-    p: CorridorProblem, q0: np.ndarray, T0: np.ndarray, constants: tuple, max_iterations: int
+    p: CorridorProblem,
+    q0: np.ndarray,
+    T0: np.ndarray,
+    constants: tuple,
+    max_iterations: int,
+    weights: tuple[float, ...],
 ) -> tuple[np.ndarray, np.ndarray, float, int, bool, str]:
     """(T, c (8S, 3), objective, iterations, converged, message): scipy's L-BFGS-B with the
     joins bounded by the boxes' overlaps and T = e^tau bounded by the problem's bounds,
-    restarted while it gains and stopped by ``_StallStop``, weight by weight."""
+    weight by weight: restarted while its own relative test stopped it and the restart
+    gained, ended by ``_StallStop``."""
     from scipy.optimize import minimize
 
     S = p.pieces
@@ -315,7 +357,7 @@ def _scipy_lbfgsb(
     Tlo, Thi = p.duration_bounds
     bounds += list(zip(np.log(Tlo), np.log(Thi), strict=True))
     iterations = 0
-    for weight in WEIGHTS:
+    for weight in weights:
 
         def fun(xx: np.ndarray, weight: float = weight) -> tuple[float, np.ndarray]:
             T, c, factor = unpack(xx)
@@ -329,13 +371,14 @@ def _scipy_lbfgsb(
         left = max_iterations
         previous = np.inf
         while left > 0:
+            stall = _StallStop()
             res = minimize(
                 fun,
                 x,
                 jac=True,
                 method="L-BFGS-B",
                 bounds=bounds,
-                callback=_StallStop(),
+                callback=stall,
                 options={"maxiter": left, "maxcor": MEMORY, "ftol": FTOL, "gtol": 1e-7},
             )
             if not np.all(np.isfinite(res.x)):
@@ -344,15 +387,15 @@ def _scipy_lbfgsb(
             iterations += int(res.nit)
             left -= max(int(res.nit), 1)
             # L-BFGS-B's relative test stops early while a large penalty still dominates
-            # f; a restart (fresh memory) goes on until it gains less than RESTART_GAIN
-            if previous - float(res.fun) < RESTART_GAIN:
+            # f; a restart (fresh memory) goes on until it gains less than RESTART_GAIN.
+            # A run the stall stop ended has converged by that rule: restarting it (as
+            # before 2026-12-23) only crept on, 101 iterations a restart for 0.1-0.3 ms
+            # (test_maze's first weight: 573 iterations, then eight restarts for 1.4 ms)
+            if stall.stalled or previous - float(res.fun) < RESTART_GAIN:
                 break
             previous = float(res.fun)
     T, c, _ = unpack(x)
     return T, c, float(res.fun), iterations, bool(res.success), str(res.message)
-
-
-LIFT = 0.05
 
 
 LIFT = 0.2
@@ -363,7 +406,12 @@ lifted 20 % they reach L-BFGS-B's within 0.1 %)."""
 
 
 def _compiled_lbfgs(
-    p: CorridorProblem, q0: np.ndarray, T0: np.ndarray, constants: tuple, max_iterations: int
+    p: CorridorProblem,
+    q0: np.ndarray,
+    T0: np.ndarray,
+    constants: tuple,
+    max_iterations: int,
+    weights: tuple[float, ...],
 ) -> tuple[np.ndarray, np.ndarray, float, int, bool, str]:
     """(T, c (8S, 3), objective, iterations, converged, message): the compiled L-BFGS
     (``_lbfgs_kernel``) in unbounded variables, stopped by STALL_ITERATIONS / STALL_GAIN,
@@ -377,7 +425,7 @@ def _compiled_lbfgs(
     x = np.concatenate([q0.ravel(order="F"), tau0])
     iterations = 0
     status = 2
-    for weight in WEIGHTS:
+    for weight in weights:
         x, f, its, _, status = minimise(
             x, S, start, goal, tmin, mi, mk, constants, weight, MU, COMPILED_MEMORY,
             max_iterations, STALL_ITERATIONS, STALL_GAIN, GTOL,
@@ -385,7 +433,7 @@ def _compiled_lbfgs(
         iterations += int(its)
         if not np.all(np.isfinite(x)) or not np.isfinite(f):
             raise SolverError("the corridor problem diverged (L-BFGS: not finite)")
-    f, _, c, T = evaluate(x, S, start, goal, tmin, mi, mk, constants, WEIGHTS[-1], MU)
+    f, _, c, T = evaluate(x, S, start, goal, tmin, mi, mk, constants, weights[-1], MU)
     if np.any(T > p.duration_bounds[1]):
         i = int(np.argmax(T - p.duration_bounds[1]))
         raise SolverError(
