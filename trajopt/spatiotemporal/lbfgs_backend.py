@@ -72,8 +72,9 @@ only let the solution drift off it, is skipped. With the stall stop's rule of
 iterations over the 34 maps of tests/regression and from 70,889 to 52,360 over the generated
 mazes ``maps.generate.lab_maze(0..49)``, all still flight-ready, flights -2 % to +8 %
 (median ratio 1.000, mean +0.3 % and +0.4 %; maze_2026_2 +8 %, its rounds take another
-path: a round that lost control lowers the tilt limit and the tighter round then passes
-with 15 cm to spare)."""
+path: the round after one that lost control now passes at once, 15 cm to spare, its
+arrival slowed by the arrival rule's floors, where it used to collide and so give the
+budget a bracket to loosen in)."""
 RESTART_GAIN = 1e-4
 """s: L-BFGS-B is restarted from its result while a restart lowers the objective by more."""
 STALL_ITERATIONS = 100
