@@ -28,9 +28,7 @@ from typing import Any
 
 import numpy as np
 from quadlab.control import _firmware_kernel as FK
-from quadlab.control.battery_compensation import (
-    FIRMWARE_CUBIC,
-)
+from quadlab.control.battery_compensation import FIRMWARE_CUBIC
 from quadlab.control.cross_track import cross_track
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController

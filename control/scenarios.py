@@ -557,7 +557,7 @@ def certify(
 
     flown = [s for s in scen if not (refused and onboard(s))]
     jobs = [s.job(uploaded if onboard(s) else trajectory, world, model) for s in flown]
-    ticks = sum(_ticks(s, trajectory) for s in flown)
+    ticks = _horizon(trajectory) * sum(_tick_rate(s) for s in flown)
     logs = iter(simulate_batch(jobs, processes=processes if ticks > PARALLEL_TICKS else 1))
 
     def reached(log: Any) -> bool:
@@ -598,16 +598,21 @@ process. The report controller's 12 flights on a lab leg (32 000 ticks) took 0.1
 one process and 0.14 s in two; the default set's 35 (154 000) 0.6-0.7 s and 0.5 s."""
 
 
-def _ticks(scenario: Scenario, trajectory: Any) -> float:
-    """The control ticks a scenario's flight of ``trajectory`` takes: its horizon (the
-    trajectory and the simulator's SETTLE_TIME) at 1 kHz in a firmware loop, at the
-    scenario's rate in the direct one."""
-    from quadlab.control.firmware import FIRMWARE_RATE
+def _horizon(trajectory: Any) -> float:
+    """s a scenario's flight of ``trajectory`` lasts: the trajectory and the simulator's
+    SETTLE_TIME (the same for every scenario of a certificate)."""
     from quadlab.control.simulator import SETTLE_TIME, flight_horizon
 
-    seconds = flight_horizon(trajectory, None, SETTLE_TIME, 0.0)
+    return flight_horizon(trajectory, None, SETTLE_TIME, 0.0)
+
+
+def _tick_rate(scenario: Scenario) -> float:
+    """Hz: the control ticks a second of ``scenario``'s flight takes, 1 kHz in a firmware
+    loop, the scenario's rate in the direct one."""
+    from quadlab.control.firmware import FIRMWARE_RATE
+
     direct = FlightSetup.parse(scenario.setup).loop == "direct"
-    return seconds * (scenario.rate if direct else FIRMWARE_RATE)
+    return scenario.rate if direct else FIRMWARE_RATE
 
 
 def _upload(trajectory: Any, scenarios: list[Scenario]) -> tuple[Any, str]:
