@@ -290,12 +290,14 @@ def fly_ticks(
 
 @njit(cache=True)
 def replay_ticks(
-    states, thrusts, sp, new, yaw, vbat, err, first_tick, p, dt, vmax,
+    states, thrusts, sp, new, null, yaw, vbat, err, first_tick, p, dt, vmax,
     h, st, sensors, setpoint, sp32, control, control32, motors, every_tick,
     cubic, rotor_max, last,
 ):  # fmt: skip
     """A logged flight replayed (``control.replay``): tick k streams the position setpoint
-    ``sp[k]`` (n, 3) m with ``yaw`` (rad) where ``new[k]``, runs the controller (firmware
+    ``sp[k]`` (n, 3) m with ``yaw`` (rad) where ``new[k]`` (and on the first tick after a
+    null one), or the firmware's null setpoint (every word zero) where ``null[k]``, runs
+    the controller (firmware
     tick ``first_tick + k``) on the state ``states[k]`` plus the logged estimate error
     ``err[k]`` (13,) on its computing ticks and on the first, and turns its commands into
     thrust on the logged battery ``vbat[k]`` V through the drone's ``cubic`` (c0..c3, N in
@@ -311,10 +313,15 @@ def replay_ticks(
     ev[15] = yaw
     f = np.zeros(4)
     wind = np.zeros(3)
+    resume = False
     for k in range(n - 1):
-        if new[k]:
+        if null[k]:
+            setpoint[:] = 0.0
+            resume = True
+        elif new[k] or resume:
             ev[0], ev[1], ev[2] = sp[k, 0], sp[k, 1], sp[k, 2]
             write_full_state(setpoint, sp32, ev)
+            resume = False
         tick = first_tick + k
         if k == 0 or every_tick or tick % 2 == 0:
             write_state(st, sensors, K.measured(states, k, 0, err[k]))

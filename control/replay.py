@@ -5,7 +5,10 @@ From the start of the log's airborne phase to its end, the firmware ticks at 1 k
 tick the controller gets the setpoint logged last before it (position only, as the
 NanoBench flights streamed them: ``FirmwareController.set_position``), the yaw the flight
 started with, and the simulated state (or, with ``estimate_error``, the simulated state
-plus the logged estimate's error against motion capture at that time). The plant starts
+plus the logged estimate's error against motion capture at that time). Where the log
+shows the firmware on its null setpoint (``FlightRecord.null_setpoints``: the hand-back
+from streamed setpoints to the high-level commander), the controller gets the null
+setpoint over that span, as the real one did, and the next logged setpoint after it. The plant starts
 from the logged position, velocity, attitude and body rates, its rotors at the speeds the
 logged duty gives (``_start_rotor_speeds``), and is never reset to or blended with the
 log. With a calibrated vehicle (``calibration.VehicleFile``) the
@@ -77,6 +80,15 @@ def _changes(rows: np.ndarray) -> list[bool]:
     out = np.ones(len(rows), dtype=bool)
     out[1:] = np.any(rows[1:] != rows[:-1], axis=1)
     return out.tolist()
+
+
+def _null_ticks(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
+    """(len(t),) bool: the ticks at times t (s) inside the log's null-setpoint spans
+    (``FlightRecord.null_setpoints``), where the firmware is given its null setpoint."""
+    out = np.zeros(len(t), dtype=bool)
+    for a, b in rec.null_setpoints:
+        out |= (t >= a) & (t < b)
+    return out
 
 
 def _start_rotor_speeds(rec: FlightRecord, k: int, vehicle: Any, body: VehicleParams) -> np.ndarray:
@@ -203,7 +215,8 @@ def replay(
     cubic = np.array(FIRMWARE_CUBIC if vehicle is None else vehicle.thrust_cubic, dtype=float)
     rotor_max = body.max_thrust / 4.0 if vehicle is None else 0.0  # (the cap at full speed)
     done, diverged = FK.replay_ticks(
-        states, thrusts, sp, np.array(_changes(sp)), yaw, np.asarray(vb, dtype=float), err,
+        states, thrusts, sp, np.array(_changes(sp)), _null_ticks(rec, t), yaw,
+        np.asarray(vb, dtype=float), err,
         k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, rotor_max, fc.last_output,
     )  # fmt: skip
     thrusts[done - 1] = thrusts[max(done - 2, 0)]

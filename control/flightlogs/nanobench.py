@@ -4,7 +4,7 @@ gzip, 100 Hz on the Vicon clock, with its ``_metadata.yaml`` beside it when pres
 Columns (``../shared/flight-logs/README.md``): ``t`` Unix s; ``px py pz``, ``qx qy qz qw``,
 ``vx vy vz`` (Vicon); ``motor_motor_m1..m4`` duty; ``sp_ctrltarget_x/y/z`` position
 setpoint; ``est_stateEstimate_*`` the on-board EKF; ``pwr_pm_vbat`` V (10 Hz, filled
-forward). The controller is the file name's ``mellinger_`` or ``pid_`` prefix. Six files
+forward); ``pid_controller_cmd_thrust`` the PID's command where logged. The controller is the file name's ``mellinger_`` or ``pid_`` prefix. Six files
 without one are the same recordings as prefixed files (TWINS: the same Vicon clock and the
 same samples over their common time, checked in tests/control/test_flightlogs.py), five of
 them Mellinger flights: those take their twin's controller. The other files without a prefix
@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.null_setpoint import null_setpoints
 from quadlab.control.flightlogs.phases import detect_phases
 from quadlab.control.flightlogs.record import FlightRecord, SignalInfo
 from quadlab.control.flightlogs.repair import bad_rows, plan_repairs
@@ -45,6 +46,8 @@ REQUIRED = (
     "pwr_pm_vbat",
 )
 """Columns a NanoBench flight must have (named when missing)."""
+COMMAND = "pid_controller_cmd_thrust"
+"""The PID's collective command (``controller.cmd_thrust``), where the flight logged it."""
 ESTIMATE = tuple(f"est_stateEstimate_{a}" for a in ("x", "y", "z", "vx", "vy", "vz"))
 GROUPS = (
     ("motor_", "motor"),
@@ -188,6 +191,13 @@ def read_nanobench(path: str | Path) -> FlightRecord:
     t, pos = t[keep], pos[keep]
     est = block(*ESTIMATE)
     rates = block("wx_vicon", "wy_vicon", "wz_vicon")
+    cmd = col.get(COMMAND)
+    cmd = None if cmd is None else cmd[keep]
+    phases = detect_phases(t, pos[:, 2], str(path), duty[keep])
+    air = next((p for p in phases if p.name == "airborne"), None)
+    nulls = null_setpoints(
+        t, sp[keep], None if air is None else (air.start, air.end), cmd, controller
+    )
     rec = FlightRecord(
         source=str(path),
         format="nanobench-csv",
@@ -201,10 +211,12 @@ def read_nanobench(path: str | Path) -> FlightRecord:
         setpoint_position=sp[keep],
         duty=duty[keep],
         vbat=col["pwr_pm_vbat"][keep],
+        command_thrust=cmd,
         controller=controller,
-        phases=detect_phases(t, pos[:, 2], str(path), duty[keep]),
+        phases=phases,
         signals=signals,
         repairs=tuple(repairs),
+        null_setpoints=nulls,
         metadata=meta,
     )
     return rec

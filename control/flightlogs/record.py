@@ -74,10 +74,14 @@ class FlightRecord:
         setpoint_velocity: (N, 3) m/s feed-forward where the log holds it, else None.
         duty: (N, 4) the firmware's motor.m1..m4 (0-65535, after battery compensation), or None.
         vbat: (N,) V, battery voltage, or None.
+        command_thrust: (N,) the PID's logged collective command (``controller.cmd_thrust``,
+            0-65535), or None.
         controller: the on-board controller ('pid', 'mellinger', ...) where known.
         phases: the detected phases (``phases.detect_phases``), in time order.
         signals: name as the log spells it -> SignalInfo.
         repairs: rows refused and what was done (``Repair``).
+        null_setpoints: (start, end) s spans in which the log shows the firmware on its
+            null setpoint while airborne (motors off; ``null_setpoint.null_setpoints``).
         metadata: what the log's sidecar says (NanoBench's YAML), as read.
     """
 
@@ -94,10 +98,12 @@ class FlightRecord:
     setpoint_velocity: np.ndarray | None = None
     duty: np.ndarray | None = None
     vbat: np.ndarray | None = None
+    command_thrust: np.ndarray | None = None
     controller: str | None = None
     phases: tuple[Phase, ...] = ()
     signals: dict[str, SignalInfo] = field(default_factory=dict)
     repairs: tuple[Repair, ...] = ()
+    null_setpoints: tuple[tuple[float, float], ...] = ()
     metadata: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -137,5 +143,6 @@ class FlightRecord:
             },
             "phases": [{"name": p.name, "start_s": p.start, "end_s": p.end} for p in self.phases],
             "repaired_rows": [r.as_dict() for r in self.repairs],
+            "null_setpoints": [{"start_s": a, "end_s": b} for a, b in self.null_setpoints],
             "metadata": self.metadata,
         }

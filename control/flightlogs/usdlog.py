@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.null_setpoint import null_setpoints
 from quadlab.control.flightlogs.phases import detect_phases
 from quadlab.control.flightlogs.record import FlightRecord, Repair, SignalInfo
 from quadlab.control.flightlogs.repair import bad_rows, plan_repairs
@@ -111,7 +112,9 @@ def read_usdlog(path: str | Path) -> FlightRecord:
     """A micro-SD log as a FlightRecord: its ``fixedFrequency`` variables on their clock
     (seconds since boot). Positions are the on-board estimate (``stateEstimate.x/y/z``; the
     log has no motion capture); duty from ``motor.m1..m4``, battery from ``pm.vbatMV`` or
-    ``pm.vbat``, setpoints from ``ctrltarget.x/y/z`` where logged."""
+    ``pm.vbat``, setpoints from ``ctrltarget.x/y/z`` and the PID's command from
+    ``controller.cmd_thrust`` where logged; the null setpoints from the setpoints alone (the
+    log does not say its controller)."""
     path = Path(path)
     version, events, repairs = decode_usdlog(path)
     if FIXED not in events:
@@ -137,19 +140,25 @@ def read_usdlog(path: str | Path) -> FlightRecord:
             if k != "timestamp":
                 label = k if name == FIXED else f"{name}.{k}"
                 signals[label] = SignalInfo.of(ev["timestamp"])
+    t, est = t[keep], est[keep]
+    sp = None if sp is None else sp[keep]
+    phases = detect_phases(t, est[:, 2], str(path), None if duty is None else duty[keep])
+    air = next((p for p in phases if p.name == "airborne"), None)
+    cmd = ff.get("controller.cmd_thrust")
+    cmd = None if cmd is None else np.asarray(cmd, dtype=float)[keep]
     return FlightRecord(
         source=str(path),
         format=f"usdlog-v{version}",
-        t=t[keep],
-        estimate_position=est[keep],
+        t=t,
+        estimate_position=est,
         estimate_velocity=None if vel is None else vel[keep],
-        setpoint_position=None if sp is None else sp[keep],
+        setpoint_position=sp,
         duty=None if duty is None else duty[keep],
         vbat=None if vbat is None else np.asarray(vbat)[keep],
-        phases=detect_phases(
-            t[keep], est[keep, 2], str(path), None if duty is None else duty[keep]
-        ),
+        command_thrust=cmd,
+        phases=phases,
         signals=signals,
         repairs=tuple(repairs + more),
+        null_setpoints=null_setpoints(t, sp, None if air is None else (air.start, air.end)),
         metadata={"events": {k: len(v["timestamp"]) for k, v in events.items()}},
     )

@@ -34,6 +34,11 @@ def _log(args: argparse.Namespace) -> int:
     )
     for p in rec.phases:
         print(f"  {p.name:9s} {p.start - t0:7.2f} - {p.end - t0:7.2f} s")
+    for a, b in rec.null_setpoints:
+        print(
+            f"  null      {a - t0:7.2f} - {b - t0:7.2f} s: the firmware's null setpoint in "
+            "the air (motors off; replayed as such)"
+        )
     for name, s in doc["signals"].items():
         print(f"  {name:32s} {s['rate_hz']:7.1f} Hz {s['samples']:7d} samples")
     for r in doc["repaired_rows"]:
