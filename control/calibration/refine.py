@@ -40,7 +40,8 @@ from quadlab.control.worker_pool import worker_pool
 PARAMETERS = ("motor_time_constant", "inertia_scale", "rotor_drag_scale")
 """What the refinement fits, in this order."""
 START = np.array([CRAZYFLIE.motor_time_constant, 1.0, 1.0])
-"""The default body's values: where the fit starts."""
+"""The default body's values: where the fit starts when the vehicle file has none of its
+own (``_start``)."""
 LOWER = np.array([0.005, 0.3, 0.0])
 UPPER = np.array([0.3, 3.0, 5.0])
 """Bounds of the fit (s, multiple, multiple)."""
@@ -137,6 +138,14 @@ def _rmse(parts: list[np.ndarray]) -> list[float]:
     return [float(np.sqrt(np.mean(np.sum(p.reshape(-1, 3) ** 2, axis=1)))) for p in parts]
 
 
+def _start(vfile: VehicleFile) -> np.ndarray:
+    """(3,) where the fit starts: ``vfile``'s own values of PARAMETERS where it has them
+    (the equation-error body fit's, ``calibration.body``), else START; inside the bounds."""
+    own = [getattr(vfile, n) for n in PARAMETERS]
+    x0 = np.array([START[i] if v is None else float(v) for i, v in enumerate(own)])
+    return np.clip(x0, LOWER, UPPER)
+
+
 def refine(
     vfile: VehicleFile,
     train: list[FlightRecord],
@@ -166,10 +175,11 @@ def refine(
     pool = worker_pool(processes) if processes > 1 else None
     try:
         fit_set = _Replays(vfile, train, pool, window)
-        before = dict(zip(names, _rmse(fit_set.per_flight(START)), strict=True))
+        x0 = _start(vfile)
+        before = dict(zip(names, _rmse(fit_set.per_flight(x0)), strict=True))
         sol = least_squares(
             fit_set,
-            START,
+            x0,
             bounds=(LOWER, UPPER),
             x_scale=np.array([0.02, 0.2, 0.5]),
             diff_step=0.05,
@@ -183,13 +193,13 @@ def refine(
     finally:
         if pool is not None:
             pool.shutdown()
-    dof = max(sol.fun.size - len(START), 1)
+    dof = max(sol.fun.size - len(x0), 1)
     s2 = float(sol.fun @ sol.fun) / dof
     try:
         cov = np.linalg.inv(sol.jac.T @ sol.jac) * s2
         std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     except np.linalg.LinAlgError:
-        std = np.full(len(START), np.inf)
+        std = np.full(len(x0), np.inf)
     return ReplayFit(
         window=window,
         values=sol.x,

@@ -6,8 +6,9 @@ Keys: ``mass`` (kg, > 0) and ``thrust_cubic`` (c0..c3, N per motor in v = vbat x
 spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_ratio``,
 ``thrust_spread`` (one flight's thrust against the curve, a standard deviation),
 ``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports;
-``motor_time_constant`` (s), ``inertia_scale``, ``rotor_drag_scale`` (multiples of the
-default body's) and ``refined_std`` what the replay refinement adds (``refine``);
+``motor_time_constant`` (s) and ``rotor_drag_scale`` (a multiple of the default body's)
+what the body fit adds (``body``, by equation error), ``inertia_scale`` what the replay
+refinement adds (``refine``, which refits all three), and ``refined_std`` their spreads;
 ``estimate_error`` (m per axis) and ``estimate_error_time`` (s) the on-board estimate's
 error (``estimator``); ``mellinger_mass_thrust`` (counts per N) the drone's
 ``ctrlMel.massThrust`` where the lab has set it (``quadlab calibrate`` prints the value
@@ -93,9 +94,9 @@ class VehicleFile:
         return self.battery_range[0] if self.battery_range else NOMINAL_BATTERY
 
     def body(self, base: VehicleParams = CRAZYFLIE) -> VehicleParams:
-        """``base``'s rigid body with this mass, the replay refinement's parameters where
-        it has them (``calibration.refine``: motor time constant (s), inertia and rotor drag
-        as multiples of ``base``'s) and its Mellinger ``massThrust`` where set (a replay of
+        """``base``'s rigid body with this mass, the fitted body parameters where it has
+        them (``calibration.body`` and ``calibration.refine``: motor time constant (s),
+        inertia and rotor drag as multiples of ``base``'s) and its Mellinger ``massThrust`` where set (a replay of
         this drone's flights then flies it too)."""
         changes: dict[str, Any] = {"mass": self.mass}
         if self.mellinger_mass_thrust is not None:  # the drone's firmware setting
@@ -131,10 +132,9 @@ class VehicleFile:
         ScenarioSpec`` fields): ``thrust_error``, twice the flights' thrust spread
         (``thrust_spread``: one flight's drone against the fitted curve, a standard
         deviation). Mass is not identifiable apart from thrust, so the thrust spread covers
-        their ratio; the motor lag, delay and noise are not fitted and keep the set's
-        defaults. A replay refinement (``calibration.refine``) that fitted the motor time
-        constant sets its range, the fit +- twice its standard deviation (at least 5 ms
-        either side); the on-board estimate's error fitted on the flights
+        their ratio; the delay and noise are not fitted and keep the set's defaults. A
+        fitted motor time constant (``calibration.body``, or the replay refinement's) sets
+        its range, the fit +- twice its standard deviation (at least 5 ms either side); the on-board estimate's error fitted on the flights
         (``estimator``) is flown as ``estimate_error``, and the real flights' tracking
         error against their replays' (``tracking``) as ``tracking_scale``. Empty without
         any of these."""

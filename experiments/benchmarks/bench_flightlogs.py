@@ -11,7 +11,8 @@ in ../shared in the same run.
   controller warmed up on the take-off) against the firmware's controller alone ticked as
   often over the same window on a fixed state (the floor any replay through the firmware's
   own code pays).
-- The thrust calibration on the official split's training flights (reading included), and
+- The thrust calibration on the official split's training flights (reading included), the
+  body fit on them (``calibration.body``, the records read), and
   the tracking scale's replays of them (``calibration.tracking``, once: about 10 s).
 
 Medians of --repeats; the machines are shared and noisy, so the ratios are what to read.
@@ -103,6 +104,10 @@ def main(argv: list[str] | None = None) -> None:
 
     cal = median_time(calibrate, max(1, args.repeats // 3))
     track, recs = float("nan"), read_usable(train)[0]
+    from quadlab.control.calibration.body import fit_body
+
+    thrust = fit_thrust(recs)
+    body = median_time(lambda: fit_body(recs, thrust), max(1, args.repeats // 3))
     if firmware_available():
         from quadlab.control.calibration.tracking import fit_tracking_scale
 
@@ -113,6 +118,7 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"{'thrust calibration, ' + str(len(train)) + ' flights':28s} {cal:10.3f} (reading included)"
     )
+    print(f"{'body fit, ' + str(len(recs)) + ' flights':28s} {body:10.3f} (records read)")
     print(
         f"{'tracking scale, ' + str(len(recs)) + ' flights':28s} {track:10.3f} "
         "(a replay of each flight, 2 processes; once)"

@@ -1,9 +1,11 @@
-"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--refine] [--json]``:
+"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--no-body] [--refine] [--json]``:
 fit the vehicle to real flights (``control.calibration``).
 
 First the equation-error fit of the steady thrust curve: the firmware's cubic in v = vbat x
 duty / 65535, scaled and offset, against the motion-capture vertical acceleration
-(``calibration.thrust``). With ``--refine``, then the simulation-error refinement of the
+(``calibration.thrust``), then, unless ``--no-body``, the motor time constant and the rotor
+drag by equation error too (``calibration.body``). With ``--refine``, then the
+simulation-error refinement of the
 motor lag, inertia and rotor drag on closed-loop replays of the training flights
 (``calibration.refine``). Then, unless ``--no-tracking`` (and where the firmware bindings
 are installed), each flight replayed once more to compare its real cross-track error with the
@@ -41,6 +43,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "default NanoBench's stated 0.027)",
     )
     p.add_argument(
+        "--no-body",
+        action="store_true",
+        help="keep the default body's motor lag and rotor drag (default: fit both to the "
+        "flights' accelerations)",
+    )
+    p.add_argument(
         "--refine",
         action="store_true",
         help="then fit the motor lag, inertia and rotor drag to closed-loop replays of the "
@@ -72,6 +80,13 @@ def _calibrate(args: argparse.Namespace) -> int:
         raise FlightLogError("no usable flight to fit on (each was left out: see above)")
     fit = fit_thrust(train, NANOBENCH_MASS if args.mass is None else args.mass)
     veh = with_estimate_error(to_vehicle_file(fit, test), train)
+    body = None
+    if not args.no_body:
+        from quadlab.control.calibration.body import fit_body
+        from quadlab.control.calibration.body import summary as body_summary
+
+        body_fit = fit_body(train, fit, held_out=test)
+        veh, body = body_fit.apply(veh), body_summary(body_fit)
     refined = None
     if args.refine:
         from quadlab.control.calibration.refine import refine, summary
@@ -91,6 +106,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         "scale": fit.scale.tolist(),
         "scale_std": fit.scale_std.tolist(),
         "left_out": skipped + skipped_test,
+        "body": body,
         "refine": refined,
         "tracking": tracking,
         "mellinger_hover_mass_thrust": hover,
@@ -119,6 +135,21 @@ def _calibrate(args: argparse.Namespace) -> int:
             print(
                 f"on-board estimate against motion capture: {cm} cm (x / y / z), correlated "
                 f"over {veh.estimate_error_time:.2f} s: flown by the scenario set"
+            )
+        if body is not None:
+            held = body["held_out"]
+            judged = (
+                f"; held out {held['drag_mean']:.3f} (without drag {held['no_drag_mean']:.3f})"
+                if held
+                else ""
+            )
+            print(
+                f"body: motor time constant {body['motor_time_constant'] * 1e3:.1f} +- "
+                f"{body['motor_time_constant_std'] * 1e3:.1f} ms, rotor drag x"
+                f"{body['rotor_drag_scale']:.2f} +- {body['rotor_drag_scale_std']:.2f} of the "
+                f"default body's; horizontal body-frame force RMSE "
+                f"{body['train']['drag_mean']:.3f} m/s^2 mean on the training flights (without "
+                f"drag {body['train']['no_drag_mean']:.3f}){judged}"
             )
         if refined is not None:
             ps = ", ".join(

@@ -3,7 +3,8 @@ library (the command-line equivalents are in README.md, "Real flights"):
 
 1. read a recorded flight (``control.flightlogs.read_log``) and say what it holds;
 2. calibrate the thrust curve on the official split's training flights
-   (``control.calibration.fit_thrust``), judged on the held-out ones, and how much farther
+   (``control.calibration.fit_thrust``), judged on the held-out ones, then the motor lag and
+   rotor drag (``calibration.body.fit_body``), and how much farther
    off their paths the real flights flew than their replays (``calibration.tracking``, the
    scenario set's tracking scale);
 3. replay the held-out flight through its firmware controller on the calibrated drone
@@ -26,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from quadlab.control.calibration import fit_thrust, to_vehicle_file
+from quadlab.control.calibration.body import fit_body
 from quadlab.control.calibration.estimator import with_estimate_error
 from quadlab.control.calibration.tracking import fit_tracking_scale
 from quadlab.control.flightlogs import read_log, read_usable
@@ -46,7 +48,9 @@ def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH)
     train, test = split(folder)  # 2
     train_recs, _ = read_usable(train)
     test_recs, _ = read_usable(test)
-    vfile = with_estimate_error(to_vehicle_file(fit_thrust(train_recs), test_recs), train_recs)
+    thrust = fit_thrust(train_recs)
+    vfile = with_estimate_error(to_vehicle_file(thrust, test_recs), train_recs)
+    vfile = fit_body(train_recs, thrust, held_out=test_recs).apply(vfile)
     tracking = fit_tracking_scale(vfile, train_recs, test_recs)
     vfile = tracking.apply(vfile)
     res = replay(rec, vehicle=vfile)  # 3
@@ -59,6 +63,8 @@ def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH)
             "thrust_ratio": vfile.thrust_ratio,
             "held_out_az_rmse": vfile.residuals["held_out"]["mean"],
             "battery_range": list(vfile.battery_range or ()),
+            "motor_time_constant": vfile.motor_time_constant,
+            "rotor_drag_scale": vfile.rotor_drag_scale,
             "tracking_scale": tracking.scale,
             "tracking_covers_held_out": tracking.covers_held_out(),
         },
@@ -92,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     c, r, v, t = out["calibration"], out["replay"], out["vehicle"], out["trajectory"]
     print(
         f"calibrated: {c['thrust_ratio']:.3f} of the firmware's thrust per command, "
-        f"held-out vertical acceleration RMSE {c['held_out_az_rmse']:.3f} m/s^2; real "
+        f"held-out vertical acceleration RMSE {c['held_out_az_rmse']:.3f} m/s^2; motor lag "
+        f"{c['motor_time_constant'] * 1e3:.1f} ms, rotor drag x{c['rotor_drag_scale']:.2f}; real "
         f"flights up to {c['tracking_scale']:.2f}x as far off their paths as their replays"
     )
     print(

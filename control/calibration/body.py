@@ -1,0 +1,274 @@
+"""The rigid body's motor lag and rotor drag from real flights, by equation error (after
+the thrust curve, ``calibration.thrust``; before any replay).
+
+**Motor time constant.** The vertical acceleration lags the thrust the logged duty and
+battery give (``thrust.ThrustFit.thrust``). With the thrust passed through a first-order lag
+of time constant tau and smoothed as the acceleration is (the smoothing the Savitzky-Golay
+second derivative of ``metrics.SMOOTHING`` makes of an acceleration, ``_as_acceleration``;
+the two filters commute),
+
+    a_z + g = R33 / m * lag_tau(sum over the motors of F(v_i)),
+
+and tau is the least-squares value over every training sample: the sum of squares is
+tabulated per flight on a TAU_GRID and the minimum refined by a parabola through its three
+nearest grid points. On the official split's training flights it is 28.8 +- 5.1 ms (the
+default body says 72 ms).
+
+**Rotor drag.** Thrust acts along the body z axis, so the body-frame horizontal specific
+force R^T (a + g e3), x and y, is what drag makes of the motion (the plant's rotor drag,
+``control._kernels``: per rotor -k_d w_i v_body). With w_i the rotor speed that gives the
+logged thrust (sqrt(F(v_i) / k_thrust)),
+
+    m (R^T (a + g e3))_xy = -s k_d (sum of w_i) v_body,xy + b_flight,
+
+with s the rotor drag as a multiple of the default body's and b_flight a constant body-frame
+force per flight (the motion-capture body frame's small tilt against the thrust axis;
+fitted and dropped). s is linear least squares over every training sample. On the official
+split: 1.55 (the replay refinement, ``calibration.refine``, found 1.56 by simulation error
+on the same flights).
+
+Spreads: a flight-level bootstrap (flights resampled; their samples are correlated).
+Accelerations and velocities are the motion-capture position differentiated (Savitzky-
+Golay), over ``metrics.fit_window`` with every motor running.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from quadlab.control.calibration.thrust import BOOTSTRAP, ThrustFit
+from quadlab.control.calibration.vehicle_file import VehicleFile
+from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.metrics import SMOOTHING, fit_window, tilt_cosine
+from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.vehicle import CRAZYFLIE, GRAVITY, VehicleParams
+
+TAU_GRID = np.arange(0.0, 0.2005, 0.001)
+"""s: the motor time constants tabulated (0 to 200 ms, 1 ms apart)."""
+
+
+@dataclass(frozen=True)
+class BodyFit:
+    """The body fit (module docstring).
+
+    Attributes:
+        motor_time_constant, motor_time_constant_std: s.
+        rotor_drag_scale, rotor_drag_scale_std: multiples of the default body's rotor drag.
+        train, held_out: per side, {'az': flight -> its vertical-acceleration RMSE with
+            the fitted lag, 'drag': flight -> its horizontal body-frame specific-force RMSE
+            with the fitted drag, 'no_drag': the same with none} (m/s^2).
+    """
+
+    motor_time_constant: float
+    motor_time_constant_std: float
+    rotor_drag_scale: float
+    rotor_drag_scale_std: float
+    train: dict[str, dict[str, float]] = field(default_factory=dict)
+    held_out: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def apply(self, vfile: VehicleFile) -> VehicleFile:
+        """``vfile`` with the fitted motor time constant and rotor drag, their spreads
+        (``refined_std``) and the fit's residuals (``residuals['body']``)."""
+        std = dict(vfile.refined_std or {})
+        std["motor_time_constant"] = self.motor_time_constant_std
+        std["rotor_drag_scale"] = self.rotor_drag_scale_std
+        res = dict(vfile.residuals)
+        res["body"] = {"train": self.train, "held_out": self.held_out}
+        return replace(
+            vfile,
+            motor_time_constant=self.motor_time_constant,
+            rotor_drag_scale=self.rotor_drag_scale,
+            refined_std=std,
+            residuals=res,
+        )
+
+
+def _smooth(rec: FlightRecord, x: np.ndarray, deriv: int = 0) -> np.ndarray:
+    from scipy.signal import savgol_filter
+
+    dt = float(np.median(np.diff(rec.t)))
+    return savgol_filter(x, *SMOOTHING, deriv=deriv, delta=dt, axis=0)
+
+
+def _as_acceleration(rec: FlightRecord, x: np.ndarray) -> np.ndarray:
+    """x (N,), a signal in the units of an acceleration, smoothed as the motion-capture
+    accelerations are: the Savitzky-Golay second derivative's kernel h2 is (1, -2, 1) / dt^2
+    (the second difference) convolved with a smoothing kernel K (h2 sums to zero and has no
+    first moment, so the division is exact), and K applied to an acceleration is what h2
+    does to the positions it came from (to the second difference's O(dt^2))."""
+    from scipy.signal import savgol_coeffs
+
+    dt = float(np.median(np.diff(rec.t)))
+    h2 = savgol_coeffs(*SMOOTHING, deriv=2, delta=dt, use="conv")
+    k = np.polydiv(h2, [1.0, -2.0, 1.0])[0] * dt * dt
+    return np.convolve(x, k, mode="same")
+
+
+def _lag(x: np.ndarray, dt: float, tau: float) -> np.ndarray:
+    """x (N,) through a first-order lag of time constant tau (s), sampled every dt (s),
+    started in steady state: the exact discretisation for an input linear between its
+    samples (a logged signal is a sampled one, not one held for a sample; holding it would
+    shift the output half a sample early and the fitted lag half a sample long)."""
+    if tau <= 0.0:
+        return x.copy()
+    from scipy.signal import lfilter
+
+    a = float(np.exp(-dt / tau))
+    b1 = 1.0 - tau / dt * (1.0 - a)
+    b0 = (1.0 - a) - b1
+    return lfilter([b1, b0], [1.0, -a], x, zi=[(1.0 - b1) * x[0]])[0]
+
+
+def _sel(rec: FlightRecord) -> np.ndarray:
+    return fit_window(rec) & np.all(rec.duty > 0, axis=1)
+
+
+def _lag_table(rec: FlightRecord, thrust: ThrustFit) -> np.ndarray:
+    """(len(TAU_GRID),) the flight's sum of squared vertical-acceleration errors at each
+    tabulated motor time constant."""
+    sel = _sel(rec)
+    az = _smooth(rec, rec.position[:, 2], 2)
+    f = thrust.thrust(rec.vbat[:, None] * rec.duty / 65535.0).sum(axis=1)
+    r33 = tilt_cosine(rec)
+    dt = float(np.median(np.diff(rec.t)))
+    fs = _as_acceleration(rec, f)  # both filters are linear and time-invariant: they commute
+    out = np.empty(len(TAU_GRID))
+    for k, tau in enumerate(TAU_GRID):
+        pred = _lag(fs, dt, tau) / thrust.mass * r33 - GRAVITY
+        out[k] = float(np.sum((pred - az)[sel] ** 2))
+    return out
+
+
+def _minimum(table: np.ndarray) -> float:
+    """The tabulated curve's minimum (s): the parabola through the grid minimum and its two
+    neighbours (the grid's end where the minimum lies there)."""
+    k = int(np.argmin(table))
+    if k == 0 or k == len(table) - 1:
+        return float(TAU_GRID[k])
+    y0, y1, y2 = table[k - 1], table[k], table[k + 1]
+    den = y0 - 2.0 * y1 + y2
+    step = TAU_GRID[1] - TAU_GRID[0]
+    return float(TAU_GRID[k] + (0.5 * (y0 - y2) / den * step if den > 0 else 0.0))
+
+
+def _rotation(q: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) body to world from quaternions (N, 4) [x, y, z, w] (normalised here)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def _drag_rows(
+    rec: FlightRecord, thrust: ThrustFit, body: VehicleParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """(x (2n,), y (2n,)) of one flight, each with its per-axis mean removed (the flight's
+    constant body-frame force): x the default body's rotor drag force per unit scale, y
+    the measured body-frame horizontal force (N), x and y stacked."""
+    sel = _sel(rec)
+    a = _smooth(rec, rec.position, 2)[sel]
+    v = _smooth(rec, rec.position, 1)[sel]
+    rot = _rotation(rec.quaternion[sel])
+    spec = np.einsum("nji,nj->ni", rot, a + np.array([0.0, 0.0, GRAVITY]))
+    vb = np.einsum("nji,nj->ni", rot, v)
+    f = np.maximum(thrust.thrust(rec.vbat[sel, None] * rec.duty[sel] / 65535.0), 0.0)
+    w = np.sqrt(f / body.k_thrust).sum(axis=1)
+    x = -body.rotor_drag[0] * w[:, None] * vb[:, :2]
+    y = thrust.mass * spec[:, :2]
+    x, y = x - x.mean(axis=0), y - y.mean(axis=0)
+    return x.ravel(), y.ravel()
+
+
+def _residuals(
+    records: list[FlightRecord], thrust: ThrustFit, body: VehicleParams, tau: float, scale: float
+) -> dict[str, dict[str, float]]:
+    """Per flight (file name): the vertical-acceleration RMSE with the lag ``tau`` and the
+    horizontal body-frame specific-force RMSE with the drag ``scale`` and with none
+    (m/s^2)."""
+    k = int(np.argmin(np.abs(TAU_GRID - tau)))
+    out: dict[str, dict[str, float]] = {"az": {}, "drag": {}, "no_drag": {}}
+    for r in records:
+        name = Path(r.source).name
+        out["az"][name] = float(np.sqrt(_lag_table(r, thrust)[k] / _sel(r).sum()))
+        x, y = _drag_rows(r, thrust, body)
+        out["drag"][name] = float(np.sqrt(np.mean((scale * x - y) ** 2)) / thrust.mass)
+        out["no_drag"][name] = float(np.sqrt(np.mean(y**2)) / thrust.mass)
+    return out
+
+
+def fit_body(
+    records: list[FlightRecord],
+    thrust: ThrustFit,
+    body: VehicleParams = CRAZYFLIE,
+    held_out: list[FlightRecord] | None = None,
+) -> BodyFit:
+    """Fit the motor time constant and the rotor drag scale on ``records`` with the thrust
+    curve ``thrust`` (module docstring), judged on ``held_out``; ``body`` gives the default
+    rotor drag and the rotor thrust coefficient.
+
+    Raises:
+        FlightLogError: no flight, a flight without motion capture, duty or battery, or
+            flights without horizontal motion (the drag is not identifiable).
+    """
+    if not records:
+        raise FlightLogError("the body fit needs at least one flight")
+    for rec in [*records, *(held_out or [])]:
+        for name in ("position", "quaternion", "duty", "vbat"):
+            if getattr(rec, name) is None:
+                raise FlightLogError(
+                    f"{rec.source}: no {name}: the body fit needs motion capture, duty and battery"
+                )
+    tables = np.array([_lag_table(r, thrust) for r in records])
+    rows = [_drag_rows(r, thrust, body) for r in records]
+    sxx = np.array([x @ x for x, _ in rows])
+    sxy = np.array([x @ y for x, y in rows])
+    if not sxx.sum() > 0:
+        raise FlightLogError("the body fit needs flights that move: the drag is not identifiable")
+    tau = _minimum(tables.sum(axis=0))
+    scale = float(sxy.sum() / sxx.sum())
+    rng = np.random.default_rng(0)
+    taus, scales = [], []
+    for _ in range(BOOTSTRAP if len(records) > 1 else 0):
+        pick = rng.integers(0, len(records), len(records))
+        taus.append(_minimum(tables[pick].sum(axis=0)))
+        scales.append(sxy[pick].sum() / sxx[pick].sum())
+    train = _residuals(records, thrust, body, tau, scale)
+    test = _residuals(held_out or [], thrust, body, tau, scale)
+    return BodyFit(
+        motor_time_constant=tau,
+        motor_time_constant_std=float(np.std(taus)) if taus else float("nan"),
+        rotor_drag_scale=scale,
+        rotor_drag_scale_std=float(np.std(scales)) if scales else float("nan"),
+        train=train,
+        held_out=test,
+    )
+
+
+def summary(fit: BodyFit) -> dict[str, Any]:
+    """JSON-ready: the parameters with their spreads and each side's mean residuals (m/s^2;
+    a side without flights is empty)."""
+
+    def side(rows: dict[str, dict[str, float]]) -> dict[str, float]:
+        if not rows or not rows["az"]:
+            return {}
+        return {f"{k}_mean": float(np.mean(list(v.values()))) for k, v in rows.items()} | {
+            f"{k}_max": float(np.max(list(v.values()))) for k, v in rows.items()
+        }
+
+    return {
+        "motor_time_constant": fit.motor_time_constant,
+        "motor_time_constant_std": fit.motor_time_constant_std,
+        "rotor_drag_scale": fit.rotor_drag_scale,
+        "rotor_drag_scale_std": fit.rotor_drag_scale_std,
+        "train": side(fit.train),
+        "held_out": side(fit.held_out),
+    }

@@ -1,0 +1,144 @@
+"""The body fit (motor lag and rotor drag by equation error): it recovers the parameters
+of a synthetic flight made with known ones, and on the shared flights it fits the training
+side and carries over to the held-out one.
+
+Data: NanoBench (Ullah and Baca, arXiv 2603.09908, 2026; BSD 3-Clause), read from
+../shared/flight-logs (skipped when absent; its licence stays there)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from quadlab.control.calibration.body import BodyFit, _lag, _rotation, fit_body
+from quadlab.control.calibration.thrust import ThrustFit
+from quadlab.control.errors import FlightLogError
+from quadlab.control.flightlogs.record import FlightRecord, Phase
+from quadlab.control.vehicle import CRAZYFLIE, GRAVITY
+from quadlab.experiments.cli import main
+
+RATE = 100.0
+THRUST = ThrustFit(
+    scale=np.array([13.76, 0.98]),
+    scale_std=np.zeros(2),
+    mass=0.027,
+    flights=(),
+    v_range=(2.5, 3.45),
+)
+"""A thrust curve like the one fitted on the shared flights (0.37 of the firmware's)."""
+
+
+def _synthetic(tau: float, drag: float, seed: int, seconds: float = 20.0) -> FlightRecord:
+    """A flight rolling and pitching +-9 degrees whose logged duty makes THRUST's thrust,
+    lagged by ``tau`` (s), along the body z axis, and whose only other force is the rotor
+    drag (``drag`` times the default body's) on the body-frame air speed: integrated at
+    1 kHz, logged at 100 Hz."""
+    rng = np.random.default_rng(seed)
+    fine = 10
+    n = int(seconds * RATE * fine)
+    dt = 1.0 / (RATE * fine)
+    t = np.arange(n) * dt
+    vbat = 3.7 - 0.2 * t / seconds
+    f1, f2, p1, p2 = *rng.uniform(0.25, 0.6, 2), *rng.uniform(0, 6, 2)
+    roll, pitch = 0.15 * np.sin(2 * np.pi * f1 * t + p1), 0.15 * np.sin(2 * np.pi * f2 * t + p2)
+    sr, cr, sp, cp = np.sin(roll / 2), np.cos(roll / 2), np.sin(pitch / 2), np.cos(pitch / 2)
+    quat = np.column_stack([sr * cp, cr * sp, -sr * sp, cr * cp])  # pitch after roll
+    rot = _rotation(quat)
+    amps, phases = rng.uniform(0.02, 0.05, 4), rng.uniform(0, 6, 4)
+    freqs = (0.7, 1.9, 3.1, 5.3)
+    wiggle = sum(
+        a * np.sin(2 * np.pi * f * t + p) for a, f, p in zip(amps, freqs, phases, strict=True)
+    )
+    grid = np.linspace(0.0, 4.2, 4201)
+    per_motor = THRUST.mass * GRAVITY / 4 / rot[:, 2, 2] * (1.0 + wiggle)
+    v_motor = np.interp(per_motor, THRUST.thrust(grid), grid)
+    duty = np.repeat((v_motor / vbat * 65535.0)[:, None], 4, axis=1)
+    f = THRUST.thrust(v_motor)
+    lagged = _lag(4.0 * f, dt, tau)
+    w = 4.0 * np.sqrt(f / CRAZYFLIE.k_thrust)
+    kd = CRAZYFLIE.rotor_drag[0] * drag
+    pos = np.zeros((n, 3))
+    vel = np.zeros((n, 3))
+    pos[0], vel[0] = [0.0, 0.0, 1.0], [0.3, -0.2, 0.0]
+    for k in range(n - 1):
+        vb = rot[k].T @ vel[k]
+        force = np.array([-kd * w[k] * vb[0], -kd * w[k] * vb[1], lagged[k]])
+        acc = rot[k] @ force / THRUST.mass - [0.0, 0.0, GRAVITY]
+        vel[k + 1] = vel[k] + dt * acc
+        pos[k + 1] = pos[k] + dt * vel[k] + 0.5 * dt * dt * acc
+    keep = slice(0, n, fine)
+    return FlightRecord(
+        source=f"synthetic-{seed}",
+        format="quadlab-sim",
+        t=t[keep],
+        position=pos[keep],
+        velocity=vel[keep],
+        quaternion=quat[keep],
+        duty=duty[keep],
+        vbat=vbat[keep],
+        phases=(Phase("airborne", float(t[0]), float(t[keep][-1])),),
+    )
+
+
+def test_the_fit_recovers_the_lag_and_drag_a_flight_was_made_with():
+    """Three synthetic flights made with a 40 ms motor lag and 1.5 times the default rotor
+    drag: both come back within 2 ms and 2 % (what stands between: the smoothing of the
+    logged positions, and the drag's share of the vertical force on a tilted body, which
+    the lag fit leaves out)."""
+    recs = [_synthetic(0.040, 1.5, seed) for seed in range(3)]
+    fit = fit_body(recs, THRUST)
+    assert isinstance(fit, BodyFit)
+    assert fit.motor_time_constant == pytest.approx(0.040, abs=0.002)
+    assert fit.rotor_drag_scale == pytest.approx(1.5, rel=0.02)
+    # a flight made with another lag gives another value: the fit follows the data
+    other = fit_body([_synthetic(0.015, 0.7, 5)], THRUST)
+    assert other.motor_time_constant == pytest.approx(0.015, abs=0.002)
+    assert other.rotor_drag_scale == pytest.approx(0.7, rel=0.04)  # one flight: 0.677
+
+
+def test_flights_without_what_the_fit_needs_are_named():
+    rec = _synthetic(0.04, 1.0, 0, seconds=4.0)
+    with pytest.raises(FlightLogError, match="at least one flight"):
+        fit_body([], THRUST)
+    import dataclasses
+
+    with pytest.raises(FlightLogError, match="synthetic-0: no duty"):
+        fit_body([dataclasses.replace(rec, duty=None)], THRUST)
+
+
+def test_the_shared_flights_give_a_short_motor_lag_and_more_drag_that_carry_over(
+    flight_log, tmp_path, capsys
+):
+    """On the official split's training flights: the motor lag 28.8 +- 5.1 ms (the default
+    body's 72 ms is outside) and rotor drag 1.55 +- 0.05 times the default (the replay
+    refinement found 1.56 by simulation error). The held-out flights' horizontal
+    body-frame force RMSE drops from 0.234 to 0.134 m/s^2 with the fitted drag (bounds: a
+    third lower at least), and both land in the vehicle file, which the replay then flies
+    (``VehicleFile.body``)."""
+    from quadlab.control.calibration import read_vehicle
+    from quadlab.control.flightlogs.splits import split
+
+    folder = flight_log("nanobench/B8_star_slow_rep1.csv.gz").parent
+    train, test = split(folder)
+    out = tmp_path / "v.json"
+    args = ["calibrate", *map(str, train), "--holdout", *map(str, test), "--out", str(out)]
+    assert main([*args, "--no-tracking", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)["body"]
+    assert doc["motor_time_constant"] == pytest.approx(0.0288, abs=0.003)
+    assert doc["rotor_drag_scale"] == pytest.approx(1.55, abs=0.05)
+    assert doc["motor_time_constant"] + 3 * doc["motor_time_constant_std"] < 0.072
+    held = doc["held_out"]
+    assert held["drag_mean"] <= held["no_drag_mean"] * 2 / 3
+    veh = read_vehicle(out)
+    assert veh.body().motor_time_constant == pytest.approx(doc["motor_time_constant"])
+    assert veh.body().rotor_drag[0] == pytest.approx(
+        doc["rotor_drag_scale"] * CRAZYFLIE.rotor_drag[0]
+    )
+    lo, hi = veh.scenario_spreads()["motor_time_constant"]
+    assert lo < doc["motor_time_constant"] < hi <= 0.072
+    # --no-body keeps the default body
+    assert main([*args, "--no-tracking", "--no-body"]) == 0
+    capsys.readouterr()
+    assert read_vehicle(Path(out)).motor_time_constant is None
