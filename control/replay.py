@@ -8,12 +8,12 @@ started with, and the simulated state (or, with ``estimate_error``, the simulate
 plus the logged estimate's error against motion capture at that time). Where the log
 shows the firmware on its null setpoint (``FlightRecord.null_setpoints``: the hand-back
 from streamed setpoints to the high-level commander), the controller gets the null
-setpoint over that span, as the real one did, and the next logged setpoint after it. The plant starts
-from the logged position, velocity, attitude and body rates, its rotors at the speeds the
-logged duty gives (``_start_rotor_speeds``), and is never reset to or blended with the
-log. With a calibrated vehicle (``calibration.VehicleFile``) the
-firmware's commands become this drone's thrust through the firmware's motor stage
-(battery compensation, then the cap at full duty) at the logged battery voltage
+setpoint over that span, as the real one did, and the next logged setpoint after it. The
+plant starts from the logged position, velocity, attitude and body rates, its rotors at the
+speeds the logged duty gives (``_start_rotor_speeds``), and is never reset to or blended
+with the log. With a calibrated vehicle (``calibration.VehicleFile``) the firmware's
+commands become this drone's thrust through the firmware's motor stage (battery
+compensation, then the cap at full duty) at the logged battery voltage
 (``VehicleFile.rotor_thrust``); without one, through the same stage and the firmware's own
 curve (the drone the firmware believes: 65535 = 0.12 N while no motor is capped).
 

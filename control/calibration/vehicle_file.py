@@ -96,8 +96,8 @@ class VehicleFile:
     def body(self, base: VehicleParams = CRAZYFLIE) -> VehicleParams:
         """``base``'s rigid body with this mass, the fitted body parameters where it has
         them (``calibration.body`` and ``calibration.refine``: motor time constant (s),
-        inertia and rotor drag as multiples of ``base``'s) and its Mellinger ``massThrust`` where set (a replay of
-        this drone's flights then flies it too)."""
+        inertia and rotor drag as multiples of ``base``'s) and its Mellinger
+        ``massThrust`` where set (a replay of this drone's flights then flies it too)."""
         changes: dict[str, Any] = {"mass": self.mass}
         if self.mellinger_mass_thrust is not None:  # the drone's firmware setting
             changes["mellinger_mass_thrust"] = self.mellinger_mass_thrust
@@ -134,8 +134,9 @@ class VehicleFile:
         deviation). Mass is not identifiable apart from thrust, so the thrust spread covers
         their ratio; the delay and noise are not fitted and keep the set's defaults. A
         fitted motor time constant (``calibration.body``, or the replay refinement's) sets
-        its range, the fit +- twice its standard deviation (at least 5 ms either side); the on-board estimate's error fitted on the flights
-        (``estimator``) is flown as ``estimate_error``, and the real flights' tracking
+        its range, the fit +- twice its standard deviation (at least 5 ms either side);
+        the on-board estimate's error fitted on the flights (``estimator``) is flown as
+        ``estimate_error``, and the real flights' tracking
         error against their replays' (``tracking``) as ``tracking_scale``. Empty without
         any of these."""
         out: dict[str, Any] = {}

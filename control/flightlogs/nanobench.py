@@ -4,10 +4,11 @@ gzip, 100 Hz on the Vicon clock, with its ``_metadata.yaml`` beside it when pres
 Columns (``../shared/flight-logs/README.md``): ``t`` Unix s; ``px py pz``, ``qx qy qz qw``,
 ``vx vy vz`` (Vicon); ``motor_motor_m1..m4`` duty; ``sp_ctrltarget_x/y/z`` position
 setpoint; ``est_stateEstimate_*`` the on-board EKF; ``pwr_pm_vbat`` V (10 Hz, filled
-forward); ``pid_controller_cmd_thrust`` the PID's command where logged. The controller is the file name's ``mellinger_`` or ``pid_`` prefix. Six files
-without one are the same recordings as prefixed files (TWINS: the same Vicon clock and the
-same samples over their common time, checked in tests/control/test_flightlogs.py), five of
-them Mellinger flights: those take their twin's controller. The other files without a prefix
+forward); ``pid_controller_cmd_thrust`` the PID's command where logged. The controller is
+the file name's ``mellinger_`` or ``pid_`` prefix. Six files without one are the same
+recordings as prefixed files (TWINS: the same Vicon clock and the same samples over their
+common time, checked in tests/control/test_flightlogs.py), five of them Mellinger flights:
+those take their twin's controller. The other files without a prefix
 flew the firmware's default PID (the dataset does not say per file: recorded as inferred in
 the metadata).
 """

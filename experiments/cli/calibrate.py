@@ -1,5 +1,5 @@
-"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--no-body] [--refine] [--json]``:
-fit the vehicle to real flights (``control.calibration``).
+"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--no-body]
+[--refine] [--json]``: fit the vehicle to real flights (``control.calibration``).
 
 First the equation-error fit of the steady thrust curve: the firmware's cubic in v = vbat x
 duty / 65535, scaled and offset, against the motion-capture vertical acceleration

@@ -12,8 +12,9 @@ import pytest
 def test_log_calibrate_replay_certify(firmware, flight_log):
     """Measured: 0.371 of the firmware's thrust per command, held-out az RMSE 0.268 m/s^2,
     motor lag 28.8 ms and rotor drag x1.55 (the body fit), tracking scale 1.16 (the fast
-    helix; the held-out ramp and fast figure-8 not covered), replay 0.066 m, lab_maze_1 flight-ready in 1.75 s on 3.88 V with the calibration's
-    +-3.8 % thrust range and that scale; bounds as in the tests of each step."""
+    helix; the held-out ramp and fast figure-8 not covered), replay 0.066 m, lab_maze_1
+    flight-ready in 1.75 s on 3.88 V with the calibration's +-3.8 % thrust range and that
+    scale; bounds as in the tests of each step."""
     from quadlab.experiments.scripts.real_flight_example import FLIGHT, run
 
     folder = flight_log("nanobench/" + FLIGHT).parent
