@@ -8,7 +8,7 @@ planner, and a stopped planner gives the null setpoint until its next command. T
 controller then outputs zero thrust, the PID reinitialises its integrators (``controllerPid``
 on zero thrust; Mellinger and Lee reset theirs likewise), and a drone whose hover needs
 its integrators (NanoBench's: PID's 36000 thrust base against a 58-62k hover command) drops
-10-50 cm before they refill. Four of the 37 shared NanoBench flights show it, at the end of
+10-50 cm before they refill. Four of the 35 shared NanoBench flights show it, at the end of
 their pattern (tests/control/test_null_setpoint.py).
 
 A log sample shows it by either of:
