@@ -71,10 +71,15 @@ class BodyFit:
 
     def apply(self, vfile: VehicleFile) -> VehicleFile:
         """``vfile`` with the fitted motor time constant and rotor drag, their spreads
-        (``refined_std``) and the fit's residuals (``residuals['body']``)."""
+        (``refined_std``; none from a single flight) and the fit's residuals
+        (``residuals['body']``)."""
         std = dict(vfile.refined_std or {})
-        std["motor_time_constant"] = self.motor_time_constant_std
-        std["rotor_drag_scale"] = self.rotor_drag_scale_std
+        for key in ("motor_time_constant", "rotor_drag_scale"):  # a spread needs two flights
+            value = getattr(self, key + "_std")
+            if np.isfinite(value):
+                std[key] = value
+            else:
+                std.pop(key, None)
         res = dict(vfile.residuals)
         res["body"] = {"train": self.train, "held_out": self.held_out}
         return replace(

@@ -208,7 +208,7 @@ def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
     return VehicleFile(
         mass=fit.mass,
         thrust_cubic=tuple(float(c) for c in fit.thrust_cubic),
-        thrust_cubic_std=tuple(float(s) for s in std),
+        thrust_cubic_std=tuple(float(s) for s in std) if np.all(np.isfinite(std)) else None,
         battery_range=fit.battery_range,
         thrust_ratio=fit.thrust_ratio,
         thrust_spread=None if np.isnan(fit.thrust_spread) else fit.thrust_spread,

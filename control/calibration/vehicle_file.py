@@ -159,7 +159,21 @@ class VehicleFile:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     def write(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.as_dict(), indent=1) + "\n", encoding="utf-8")
+        """The file as standard JSON: a figure that is not a number (a spread or a held-out
+        mean with nothing to take it over) is written as null."""
+        doc = _finite_or_none(self.as_dict())
+        Path(path).write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def _finite_or_none(x: Any) -> Any:
+    """``x`` (JSON-ready values) with every non-finite float replaced by None."""
+    if isinstance(x, float):
+        return x if np.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _finite_or_none(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite_or_none(v) for v in x]
+    return x
 
 
 def _numbers(v: Any, n: int | None, where: str) -> tuple[float, ...]:

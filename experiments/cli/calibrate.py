@@ -20,6 +20,7 @@ usable is bad input.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from quadlab.experiments.results import strict_json
@@ -125,8 +126,8 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(
             f"thrust per motor = {c} (c0..c3, N in v = vbat duty / 65535) at mass "
             f"{veh.mass:g} kg: {veh.thrust_ratio:.3f} of the firmware's curve plus "
-            f"{fit.scale[1] * fit.mass * 1e3:.1f} mN (+- {fit.scale_std[0] / fit.scale[0]:.1%} "
-            f"scale, flight bootstrap); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
+            f"{fit.scale[1] * fit.mass * 1e3:.1f} mN ({_spread(fit.scale_std[0] / fit.scale[0])}"
+            f"); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
             f"mean on {len(train)} training flights, {held} -> {args.out}"
         )
         _print_mellinger_advice(hover)
@@ -143,11 +144,15 @@ def _calibrate(args: argparse.Namespace) -> int:
                 if held
                 else ""
             )
+            tau_std, drag_std = body["motor_time_constant_std"], body["rotor_drag_scale_std"]
             print(
-                f"body: motor time constant {body['motor_time_constant'] * 1e3:.1f} +- "
-                f"{body['motor_time_constant_std'] * 1e3:.1f} ms, rotor drag x"
-                f"{body['rotor_drag_scale']:.2f} +- {body['rotor_drag_scale_std']:.2f} of the "
-                f"default body's; horizontal body-frame force RMSE "
+                f"body: motor time constant {body['motor_time_constant'] * 1e3:.1f} ms"
+                + (f" +- {tau_std * 1e3:.1f}" if math.isfinite(tau_std) else "")
+                + f", rotor drag x{body['rotor_drag_scale']:.2f}"
+                + (f" +- {drag_std:.2f}" if math.isfinite(drag_std) else "")
+                + " of the default body's"
+                + ("" if math.isfinite(tau_std) else " (one flight: no spread)")
+                + "; horizontal body-frame force RMSE "
                 f"{body['train']['drag_mean']:.3f} m/s^2 mean on the training flights (without "
                 f"drag {body['train']['no_drag_mean']:.3f}){judged}"
             )
@@ -176,6 +181,13 @@ def _calibrate(args: argparse.Namespace) -> int:
                 "path as simulated"
             )
     return 0
+
+
+def _spread(rel: float) -> str:
+    """The thrust scale's relative spread as printed (none from a single flight)."""
+    if not math.isfinite(rel):
+        return "one flight: no spread"
+    return f"+- {rel:.1%} scale, flight bootstrap"
 
 
 def _tracking(veh, train, test):

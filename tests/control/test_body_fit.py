@@ -142,3 +142,29 @@ def test_the_shared_flights_give_a_short_motor_lag_and_more_drag_that_carry_over
     assert main([*args, "--no-tracking", "--no-body"]) == 0
     capsys.readouterr()
     assert read_vehicle(Path(out)).motor_time_constant is None
+
+
+def test_one_flight_calibrates_to_a_readable_file_without_spreads(flight_log, tmp_path, capsys):
+    """A spread needs two flights: from one the file keeps the fitted values, no spreads
+    and no held-out means (null, standard JSON: it used to write NaN, which the reader then
+    refused), and a replay reads it back."""
+    from quadlab.control.calibration import read_vehicle
+
+    log = flight_log("nanobench/pid_B9_trefoil_slow_rep1.csv.gz")
+    out = tmp_path / "one.json"
+    assert main(["calibrate", str(log), "--out", str(out), "--no-tracking"]) == 0
+    assert "one flight: no spread" in capsys.readouterr().out
+
+    def refuse(word: str) -> None:
+        raise ValueError(word)
+
+    doc = json.loads(out.read_text(), parse_constant=refuse)
+    assert doc["thrust_cubic_std"] is None and doc["residuals"]["held_out"]["mean"] is None
+    assert 0.005 < doc["motor_time_constant"] < 0.2 and "motor_time_constant" not in (
+        doc["refined_std"] or {}
+    )
+    veh = read_vehicle(out)
+    assert "motor_time_constant" not in veh.scenario_spreads()  # the set's default range
+    assert main(["replay", str(flight_log("nanobench/pid_B9_trefoil_slow_rep2.csv.gz")),
+                 "--vehicle", str(out), "--json"]) == 0  # fmt: skip
+    assert json.loads(capsys.readouterr().out)["position_rmse_m"] < 0.1
