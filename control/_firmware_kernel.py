@@ -205,7 +205,7 @@ def controller_step(h, control, control32, motors, tick, last):
 def control_tick(
     k, states, thrusts, refs, noise, winds, p, dt, vmax, meas_delay,
     h, st, sensors, sp, sp32, control, control32, motors, every_tick,
-    stage_vbat, stage_cubic, stage_full, stage_exact, carry,
+    stage_vbat, stage_cubic, stage_freewheel, stage_full, stage_exact, carry,
     offboard, cvec, send_every, delay, drops, drop_rate, max_thrust, queue,
     hl_every, hl_evals, hl_valid,
 ):  # fmt: skip
@@ -254,7 +254,9 @@ def control_tick(
         last = carry[0:4]
         if not controller_step(h, control, control32, motors, k, last):
             carry[8] += 1
-        _motor_stage(last, stage_vbat, stage_cubic, stage_full, stage_exact, carry[4:8])
+        _motor_stage(
+            last, stage_vbat, stage_cubic, stage_freewheel, stage_full, stage_exact, carry[4:8]
+        )
     thrusts[k] = carry[4:8]
 
 
@@ -262,7 +264,7 @@ def control_tick(
 def fly_ticks(
     states, thrusts, refs, noise, winds, p, dt, vmax, meas_delay,
     h, st, sensors, sp, sp32, control, control32, motors, every_tick,
-    stage_vbat, stage_cubic, stage_full, stage_exact, carry,
+    stage_vbat, stage_cubic, stage_freewheel, stage_full, stage_exact, carry,
     offboard, cvec, send_every, delay, drops, drop_rate, max_thrust, queue,
     hl_every, hl_evals, hl_valid,
 ):  # fmt: skip
@@ -277,7 +279,7 @@ def fly_ticks(
         control_tick(
             k, states, thrusts, refs, noise, winds, p, dt, vmax, meas_delay,
             h, st, sensors, sp, sp32, control, control32, motors, every_tick,
-            stage_vbat, stage_cubic, stage_full, stage_exact, carry,
+            stage_vbat, stage_cubic, stage_freewheel, stage_full, stage_exact, carry,
             offboard, cvec, send_every, delay, drops, drop_rate, max_thrust, queue,
             hl_every, hl_evals, hl_valid,
         )  # fmt: skip
@@ -292,19 +294,20 @@ def fly_ticks(
 def replay_ticks(
     states, thrusts, sp, new, null, yaw, vbat, err, first_tick, p, dt, vmax,
     h, st, sensors, setpoint, sp32, control, control32, motors, every_tick,
-    cubic, rotor_max, last,
+    cubic, freewheel, rotor_max, last,
 ):  # fmt: skip
     """A logged flight replayed (``control.replay``): tick k streams the position setpoint
     ``sp[k]`` (n, 3) m with ``yaw`` (rad) where ``new[k]`` (and on the first tick after a
     null one), or the firmware's null setpoint (every word zero) where ``null[k]``, runs
-    the controller (firmware
-    tick ``first_tick + k``) on the state ``states[k]`` plus the logged estimate error
-    ``err[k]`` (13,) on its computing ticks and on the first, and turns its commands into
-    thrust on the logged battery ``vbat[k]`` V through the drone's ``cubic`` (c0..c3, N in
-    motor volts); ``rotor_max`` > 0 (N per motor) caps the duty where the firmware's own
-    drone reaches its rotors' full speed (``battery_compensation.full_speed``), 0 at full
-    duty. One RK4 step of dt (s) on the plant vector ``p`` follows. ``states`` (n, 17) and
-    ``thrusts`` (n, 4) fill in place; ``last`` (4,) carries the controller's last commands.
+    the controller (firmware tick ``first_tick + k``) on the state ``states[k]`` plus the
+    logged estimate error ``err[k]`` (13,) on its computing ticks and on the first, and
+    turns its commands into thrust on the logged battery ``vbat[k]`` V through the drone's
+    ``cubic`` (c0..c3, N in motor volts) and freewheel drop ``freewheel`` (V;
+    ``battery_compensation.motor_stage``); ``rotor_max`` > 0 (N per motor) caps the duty
+    where the firmware's own drone reaches its rotors' full speed
+    (``battery_compensation.full_speed``), 0 at full duty. One RK4 step of dt (s) on the
+    plant vector ``p`` follows. ``states`` (n, 17) and ``thrusts`` (n, 4) fill in place;
+    ``last`` (4,) carries the controller's last commands.
 
     Returns (the samples done, whether it diverged): (n, False), or (the sample after the
     one that diverged: faster than ``vmax`` m/s, upside down or not finite, True)."""
@@ -327,7 +330,7 @@ def replay_ticks(
             write_state(st, sensors, K.measured(states, k, 0, err[k]))
             controller_step(h, control, control32, motors, tick, last)
             full = bc.full_speed(rotor_max, vbat[k])[1] if rotor_max > 0.0 else 1.0
-            _motor_stage(last, vbat[k], cubic, full, 0.0, f)
+            _motor_stage(last, vbat[k], cubic, freewheel, full, 0.0, f)
         thrusts[k] = f
         s, code = K.plant_step(states[k], f, p, wind, dt, 1, vmax)
         states[k + 1] = s

@@ -97,14 +97,22 @@ def _duty4(command, vbat, full, out) -> None:
 
 
 def motor_stage(
-    command: Any, vbat: float, cubic: Any, full: float, exact_below: float, out: Any
+    command: Any,
+    vbat: float,
+    cubic: Any,
+    freewheel: float,
+    full: float,
+    exact_below: float,
+    out: Any,
 ) -> None:
     """The thrust (N) per motor ``out`` (4,) a drone makes of one set of uncapped power-
     distribution commands ``command`` (4,), N per motor, on a battery at ``vbat`` V: the
     compensation and the cap at duty ``full`` (module docstring, steps 2-3), then its own
-    curve ``cubic`` (c0..c3, N in motor volts). Where the drone's curve is the firmware's
-    and every command lies in [THRUST_MIN, ``exact_below``] the thrust is the command
-    exactly (the compensation inverts that curve; 0: no such shortcut).
+    curve ``cubic`` (c0..c3, N in motor volts) at the motor voltage its duty d gives,
+    vbat d - (1 - d) ``freewheel`` (``motor_volts``; 0 V: the firmware's vbat d). Where the
+    drone's curve is the firmware's and every command lies in [THRUST_MIN,
+    ``exact_below``] the thrust is the command exactly (the compensation inverts that
+    curve; 0: no such shortcut).
 
     The motor stage's one implementation, with ``_duty4`` and ``_cap4``: plain Python here
     (on lists or arrays) and compiled into the firmware loop (``control._firmware_kernel``)."""
@@ -117,8 +125,18 @@ def motor_stage(
     _duty4(command, vbat, full, out)
     c0, c1, c2, c3 = cubic[0], cubic[1], cubic[2], cubic[3]
     for i in range(4):
-        v = vbat * out[i]
+        v = vbat * out[i] - (1.0 - out[i]) * freewheel if out[i] > 0.0 else 0.0
         out[i] = max(((c3 * v + c2) * v + c1) * v + c0, 0.0) if v > 0.0 else 0.0
+
+
+def motor_volts(duty: Any, vbat: Any, freewheel: float = 0.0) -> np.ndarray:
+    """V: the voltage a brushed motor runs at on duty ``duty`` (0-1, any shape) of a
+    battery at ``vbat`` V (broadcast): vbat d less the freewheel diode's drop ``freewheel``
+    (V) over the off part of each PWM period, (1 - d) ``freewheel`` (``calibration.thrust``
+    fits it; 0: the firmware's model, vbat d); 0 where the duty is 0."""
+    d = np.asarray(duty, dtype=float)
+    v = np.asarray(vbat, dtype=float) * d - (1.0 - d) * freewheel
+    return np.where(d > 0.0, np.maximum(v, 0.0), 0.0)
 
 
 def _rows(command: np.ndarray) -> tuple[np.ndarray, list[list[float]]]:
@@ -175,17 +193,19 @@ def compensated_thrust(
     cubic: tuple[float, ...] = FIRMWARE_CUBIC,
     full: float = 1.0,
     exact_below: float = 0.0,
+    freewheel: float = 0.0,
 ) -> np.ndarray:
     """N per motor (..., 4) a drone whose thrust is ``cubic`` (c0..c3, N in motor volts)
     makes of the power distribution's uncapped ``command`` (..., 4), N per motor, on a
     battery at ``vbat`` V (``full``: the duty its motors reach full speed at;
-    ``exact_below``: see ``motor_stage``), one ``motor_stage`` per set of four."""
+    ``exact_below``, ``freewheel`` V: see ``motor_stage``), one ``motor_stage`` per set of
+    four."""
     c, rows = _rows(command)
     cub = tuple(float(x) for x in cubic)
     out = []
     for r in rows:
         row = [0.0] * 4
-        motor_stage(r, vbat, cub, full, exact_below, row)
+        motor_stage(r, vbat, cub, float(freewheel), full, exact_below, row)
         out.append(row)
     return np.array(out[0] if c.ndim == 1 else out).reshape(c.shape)
 
@@ -200,11 +220,17 @@ def full_speed(rotor_max: float, vbat: float) -> tuple[float, float]:
 
 
 def compensated_ceiling(
-    vbat: float, cubic: tuple[float, ...] = FIRMWARE_CUBIC, *, collective_capped: bool = True
+    vbat: float,
+    cubic: tuple[float, ...] = FIRMWARE_CUBIC,
+    *,
+    collective_capped: bool = True,
+    freewheel: float = 0.0,
 ) -> float:
     """N per motor: the most a drone of ``cubic`` makes on a battery at ``vbat`` V, all four
     motors alike: with ``collective_capped`` (the controller's collective command is at most
-    65535 per motor: PID, an attitude setpoint) its curve at min(V_AT_THRUST_MAX, vbat);
-    otherwise (Mellinger, Lee) at full duty, its curve at vbat."""
-    v = min(V_AT_THRUST_MAX, vbat) if collective_capped else vbat
+    65535 per motor: PID, an attitude setpoint) its curve at the duty min(V_AT_THRUST_MAX,
+    vbat) / vbat; otherwise (Mellinger, Lee) at full duty, its curve at vbat. The motor
+    voltage is ``motor_volts`` of that duty (``freewheel`` V: its drop; none at full duty)."""
+    d = min(V_AT_THRUST_MAX, vbat) / vbat if collective_capped else 1.0
+    v = float(motor_volts(d, vbat, freewheel))
     return float(np.polynomial.polynomial.polyval(v, cubic))

@@ -213,10 +213,10 @@ def _fly_firmware(
     carry = np.zeros(10)
     carry[0:4] = fc.last_output
     queue = FK.empty_queue(n, link[2])
-    vbat, cubic, full, exact = true_vehicle.motor_stage_args
+    vbat, cubic, freewheel, full, exact = true_vehicle.motor_stage_args
     tick_args = (
         refs, noise, winds, p, dt, RUNAWAY_SPEED, meas_delay, *fc.kernel_args(),
-        vbat, np.array(cubic), full, exact, carry, *link, FIRMWARE_MAX_THRUST,
+        vbat, np.array(cubic), freewheel, full, exact, carry, *link, FIRMWARE_MAX_THRUST,
         queue, hl_every, evals, valid,
     )  # fmt: skip
     if plant is None:

@@ -101,7 +101,8 @@ def _start_rotor_speeds(rec: FlightRecord, k: int, vehicle: Any, body: VehiclePa
     vb = None if rec.vbat is None else rec.vbat[k]
     if duty is None or vb is None or not (np.all(np.isfinite(duty)) and np.isfinite(vb)):
         return np.full(4, body.hover_rotor_speed)
-    v = vb * np.asarray(duty, dtype=float)[list(ROTOR_MOTORS)] / 65535.0
+    d = np.asarray(duty, dtype=float)[list(ROTOR_MOTORS)]
+    v = vb * d / 65535.0 if vehicle is None else vehicle.motor_volts(d, vb)
     cubic = FIRMWARE_CUBIC if vehicle is None else vehicle.thrust_cubic
     thrust = np.maximum(np.polynomial.polynomial.polyval(v, cubic), 0.0)
     w = np.sqrt(thrust / body.k_thrust)
@@ -214,10 +215,12 @@ def replay(
     states[0] = s
     cubic = np.array(FIRMWARE_CUBIC if vehicle is None else vehicle.thrust_cubic, dtype=float)
     rotor_max = body.max_thrust / 4.0 if vehicle is None else 0.0  # (the cap at full speed)
+    freewheel = 0.0 if vehicle is None else float(vehicle.freewheel_drop or 0.0)
     done, diverged = FK.replay_ticks(
         states, thrusts, sp, np.array(_changes(sp)), _null_ticks(rec, t), yaw,
         np.asarray(vb, dtype=float), err,
-        k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, rotor_max, fc.last_output,
+        k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, freewheel, rotor_max,
+        fc.last_output,
     )  # fmt: skip
     thrusts[done - 1] = thrusts[max(done - 2, 0)]
     res = ReplayResult(

@@ -29,6 +29,8 @@ GRAVITY = 9.81
 """m/s^2, as RotorPy and the course simulator use."""
 MIN_BATTERY = 2.0
 """V: below this the firmware's compensation stops the motors (a damaged battery)."""
+MAX_FREEWHEEL = 1.5
+"""V: the largest freewheel drop taken (a diode's is 0.2-0.8 V)."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,9 @@ class VehicleParams:
             duty against it (a full command is capped by it below 3.08 V, full duty always),
             and with ``motor_cubic`` it sets the full-duty rotor thrust of the direct loop
             too.
+        freewheel_drop: V, with ``motor_cubic``: the motors run at vbat d - (1 - d)
+            freewheel_drop on duty d (``battery_compensation.motor_volts``; 0, default: the
+            firmware's vbat d).
         mellinger_mass_thrust: the firmware parameter ``ctrlMel.massThrust`` (counts per N
             of collective thrust) the drone's Mellinger flies with; None: the firmware's
             default (132000). ``control.firmware.mellinger_hover_mass_thrust`` gives the
@@ -79,6 +84,7 @@ class VehicleParams:
     body_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
     motor_cubic: tuple[float, float, float, float] | None = None
     battery: float = NOMINAL_BATTERY
+    freewheel_drop: float = 0.0
     mellinger_mass_thrust: float | None = None
     name: str = field(default="crazyflie2", compare=False)
 
@@ -103,6 +109,17 @@ class VehicleParams:
             raise ControlError(
                 f"vehicle {self.name}: battery must be a voltage in ({MIN_BATTERY:g}, 4.4] V, "
                 f"got {self.battery!r}"
+            )
+        fw = self.freewheel_drop
+        if not (isinstance(fw, (int, float)) and np.isfinite(fw) and 0 <= fw <= MAX_FREEWHEEL):
+            raise ControlError(
+                f"vehicle {self.name}: freewheel_drop must be a voltage in [0, "
+                f"{MAX_FREEWHEEL:g}] V, got {fw!r}"
+            )
+        if fw > 0 and self.motor_cubic is None:
+            raise ControlError(
+                f"vehicle {self.name}: freewheel_drop belongs to a fitted motor_cubic (the "
+                "firmware's own curve is in vbat x duty)"
             )
         m = self.mellinger_mass_thrust
         if m is not None and not (isinstance(m, (int, float)) and np.isfinite(m) and m > 0):
@@ -133,18 +150,19 @@ class VehicleParams:
         firmware's curve gives that, below full duty on a battery above 3.3 V: the cap
         (attitude before thrust) applies there, as it does at full duty for the drone
         whose curve was fitted up to its battery (``calibration.VehicleFile.params``)."""
-        vbat, cubic, full, exact_below = self.motor_stage_args
-        return compensated_thrust(command, vbat, cubic, full, exact_below)
+        vbat, cubic, freewheel, full, exact_below = self.motor_stage_args
+        return compensated_thrust(command, vbat, cubic, full, exact_below, freewheel)
 
     @property
-    def motor_stage_args(self) -> tuple[float, tuple[float, ...], float, float]:
-        """(battery V, cubic c0..c3, duty of full speed, exact_below N): the arguments of
-        ``battery_compensation.motor_stage`` that make ``firmware_thrust``. Without a cubic
-        the firmware's own, whose compensation inverts it exactly up to full speed."""
+    def motor_stage_args(self) -> tuple[float, tuple[float, ...], float, float, float]:
+        """(battery V, cubic c0..c3, freewheel drop V, duty of full speed, exact_below N):
+        the arguments of ``battery_compensation.motor_stage`` that make ``firmware_thrust``.
+        Without a cubic the firmware's own, whose compensation inverts it exactly up to full
+        speed."""
         if self.motor_cubic is not None:
-            return self.battery, tuple(self.motor_cubic), 1.0, 0.0
+            return self.battery, tuple(self.motor_cubic), self.freewheel_drop, 1.0, 0.0
         top, full = self._full_speed
-        return self.battery, FIRMWARE_CUBIC, full, top
+        return self.battery, FIRMWARE_CUBIC, 0.0, full, top
 
     @cached_property
     def _full_speed(self) -> tuple[float, float]:
@@ -160,7 +178,12 @@ class VehicleParams:
         setpoint): 0.48 N for the Crazyflie above 3.08 V; otherwise (onboard Mellinger or
         Lee, whose thrust has no cap) the motors at full duty, the curve at the battery."""
         cubic = self.motor_cubic or FIRMWARE_CUBIC
-        per_motor = compensated_ceiling(self.battery, cubic, collective_capped=collective_capped)
+        per_motor = compensated_ceiling(
+            self.battery,
+            cubic,
+            collective_capped=collective_capped,
+            freewheel=self.freewheel_drop,
+        )
         return min(4.0 * per_motor, self.max_thrust)
 
     @property

@@ -136,7 +136,7 @@ def _lag_table(rec: FlightRecord, thrust: ThrustFit) -> np.ndarray:
     tabulated motor time constant."""
     sel = _sel(rec)
     az = _smooth(rec, rec.position[:, 2], 2)
-    f = thrust.thrust(rec.vbat[:, None] * rec.duty / 65535.0).sum(axis=1)
+    f = thrust.thrust(thrust.motor_volts(rec.duty, rec.vbat[:, None])).sum(axis=1)
     r33 = tilt_cosine(rec)
     dt = float(np.median(np.diff(rec.t)))
     fs = _as_acceleration(rec, f)  # both filters are linear and time-invariant: they commute
@@ -185,7 +185,7 @@ def _drag_rows(
     rot = _rotation(rec.quaternion[sel])
     spec = np.einsum("nji,nj->ni", rot, a + np.array([0.0, 0.0, GRAVITY]))
     vb = np.einsum("nji,nj->ni", rot, v)
-    f = np.maximum(thrust.thrust(rec.vbat[sel, None] * rec.duty[sel] / 65535.0), 0.0)
+    f = np.maximum(thrust.thrust(thrust.motor_volts(rec.duty[sel], rec.vbat[sel, None])), 0.0)
     w = np.sqrt(f / body.k_thrust).sum(axis=1)
     x = -body.rotor_drag[0] * w[:, None] * vb[:, :2]
     y = thrust.mass * spec[:, :2]

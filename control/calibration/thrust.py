@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 from quadlab.control.battery_compensation import FIRMWARE_CUBIC as _CUBIC
+from quadlab.control.battery_compensation import motor_volts
 from quadlab.control.errors import FlightLogError
 from quadlab.control.flightlogs.metrics import (
     fit_window,
@@ -37,11 +38,15 @@ from quadlab.control.flightlogs.metrics import (
     vertical_acceleration,
 )
 from quadlab.control.flightlogs.record import FlightRecord
-from quadlab.control.vehicle import GRAVITY
+from quadlab.control.vehicle import GRAVITY, MAX_FREEWHEEL
 
 FIRMWARE_CUBIC = np.asarray(_CUBIC)
 """N per motor: c0..c3 of the firmware's thrust model for the 2.1+ propellers
 (``battery_compensation.FIRMWARE_CUBIC``, in v = vbat x duty / 65535 V)."""
+FREEWHEEL_STEPS = 6
+"""Gauss-Newton steps of the freewheel drop at most."""
+FREEWHEEL_TOL = 1e-4
+"""V: the freewheel drop's step below which Gauss-Newton stops."""
 NANOBENCH_MASS = 0.027
 """kg: the take-off weight the NanoBench paper states for its Crazyflie 2.1."""
 BOOTSTRAP = 200
@@ -56,16 +61,25 @@ def _needs(rec: FlightRecord) -> None:
             )
 
 
-def _rows(rec: FlightRecord) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(A (n, 2), b (n,), v (n, 4), vbat (n,)) of the fit for one flight: A's columns R33
-    sum_i F(v_i) and 4 R33, over its samples with every motor running."""
+def _rows(
+    rec: FlightRecord, freewheel: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A (n, 2), b (n,), v (n, 4), vbat (n,), g (n,)) of the fit for one flight at the
+    freewheel drop ``freewheel`` (V), over its samples with every motor running: A's
+    columns R33 sum_i F(v_i) and 4 R33 with v_i the motor voltages (``motor_volts``), and
+    g = -R33 sum_i F'(v_i) (1 - d_i), the derivative of the first column in the drop (the
+    Gauss-Newton column of ``_fit_freewheel``)."""
     _needs(rec)
     sel = fit_window(rec) & np.all(rec.duty > 0, axis=1)
     az = vertical_acceleration(rec)[sel]
-    v = rec.vbat[sel, None] * rec.duty[sel] / 65535.0
+    d = rec.duty[sel] / 65535.0
+    v = motor_volts(d, rec.vbat[sel, None], freewheel)
     r33 = tilt_cosine(rec)[sel]
-    F = np.polynomial.polynomial.polyval(v, FIRMWARE_CUBIC)
-    return np.column_stack([r33 * F.sum(axis=1), 4.0 * r33]), az + GRAVITY, v, rec.vbat[sel]
+    P = np.polynomial.polynomial
+    F = P.polyval(v, FIRMWARE_CUBIC)
+    g = -r33 * (P.polyval(v, P.polyder(FIRMWARE_CUBIC)) * (1.0 - d)).sum(axis=1)
+    A = np.column_stack([r33 * F.sum(axis=1), 4.0 * r33])
+    return A, az + GRAVITY, v, rec.vbat[sel], g
 
 
 @dataclass(frozen=True)
@@ -83,6 +97,9 @@ class ThrustFit:
         flight_ratios: each training flight's thrust over the fit's (the least-squares
             factor on the fitted thrust that best explains that flight alone): how much one
             flight's drone differs from the fleet's curve.
+        freewheel, freewheel_std: V, the motors' freewheel drop and its bootstrap spread
+            where fitted (``fit_thrust(freewheel=True)``); None and nan otherwise (the
+            firmware's structure: the motor voltage is vbat x duty).
     """
 
     @property
@@ -100,6 +117,8 @@ class ThrustFit:
     battery_range: tuple[float, float] = (0.0, 0.0)
     residuals: dict[str, float] = field(default_factory=dict)
     flight_ratios: tuple[float, ...] = ()
+    freewheel: float | None = None
+    freewheel_std: float = float("nan")
 
     @property
     def per_mass(self) -> np.ndarray:
@@ -118,12 +137,56 @@ class ThrustFit:
         return float(self.scale[0] * self.mass)
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
-        """N per motor at v = vbat x duty / 65535 (V)."""
+        """N per motor at the motor voltage v (V; ``motor_volts``)."""
         return np.polynomial.polynomial.polyval(v, self.thrust_cubic)
 
+    def motor_volts(self, duty: np.ndarray, vbat: np.ndarray) -> np.ndarray:
+        """V the motors run at on duty ``duty`` (0-65535) of a battery at ``vbat`` V
+        (broadcast): vbat x duty / 65535 less this fit's freewheel drop
+        (``battery_compensation.motor_volts``)."""
+        return motor_volts(np.asarray(duty, dtype=float) / 65535.0, vbat, self.freewheel or 0.0)
 
-def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> ThrustFit:
-    """Fit the thrust cubic over mass on ``records`` (see the module's docstring).
+
+def _solve(parts: list[tuple], pick: np.ndarray | None = None, gauss_newton: bool = False):
+    """Least squares over the flights ``pick`` (default all) of ``parts`` (``_rows``):
+    (alpha, beta) / m, or with ``gauss_newton`` (alpha, beta, gamma) / m with gamma / alpha
+    the step of the freewheel drop."""
+    pick = range(len(parts)) if pick is None else pick
+    A = np.vstack([np.column_stack([parts[i][0], parts[i][4]]) for i in pick])
+    b = np.concatenate([parts[i][1] for i in pick])
+    return np.linalg.lstsq(A if gauss_newton else A[:, :2], b, rcond=None)[0]
+
+
+def _fit_freewheel(records: list[FlightRecord]) -> tuple[float, float]:
+    """(V_f, its flight-bootstrap spread) V: Gauss-Newton on the thrust fit's least squares
+    in the drop (its column ``_rows``' g), from 0 until a step is below FREEWHEEL_TOL V
+    (2-3 steps on the shared flights), kept in [0, MAX_FREEWHEEL]; the spread from one
+    linearised step per bootstrap resample at the result."""
+    vf = 0.0
+    for _ in range(FREEWHEEL_STEPS):
+        parts = [_rows(r, vf) for r in records]
+        k = _solve(parts, gauss_newton=True)
+        step = float(k[2] / k[0]) if k[0] > 0 else 0.0
+        new = min(max(vf + step, 0.0), MAX_FREEWHEEL)
+        done = abs(new - vf) < FREEWHEEL_TOL
+        vf = new
+        if done:
+            break
+    parts = [_rows(r, vf) for r in records]
+    rng = np.random.default_rng(1)
+    steps = []
+    for _ in range(BOOTSTRAP if len(parts) > 1 else 0):
+        k = _solve(parts, rng.integers(0, len(parts), len(parts)), gauss_newton=True)
+        steps.append(k[2] / k[0] if k[0] > 0 else np.nan)
+    return vf, float(np.nanstd(steps)) if steps else float("nan")
+
+
+def fit_thrust(
+    records: list[FlightRecord], mass: float = NANOBENCH_MASS, freewheel: bool = False
+) -> ThrustFit:
+    """Fit the thrust cubic over mass on ``records`` (see the module's docstring); with
+    ``freewheel`` the motors' freewheel drop too (``_fit_freewheel``), the cubic then in
+    the motor voltage it leaves.
 
     Raises:
         FlightLogError: a record lacks motion capture, duty or battery; the curve does not
@@ -133,17 +196,14 @@ def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> Thr
         raise FlightLogError("the thrust fit needs at least one flight")
     if not (np.isfinite(mass) and mass > 0):
         raise FlightLogError(f"mass must be > 0 kg, got {mass}")
-    parts = [_rows(r) for r in records]
-    A = np.vstack([p[0] for p in parts])
-    b = np.concatenate([p[1] for p in parts])
-    k = np.linalg.lstsq(A, b, rcond=None)[0]
+    vf, vf_std = _fit_freewheel(records) if freewheel else (None, float("nan"))
+    parts = [_rows(r, vf or 0.0) for r in records]
+    k = _solve(parts)
     rng = np.random.default_rng(0)
-    boots = []
-    for _ in range(BOOTSTRAP if len(parts) > 1 else 0):
-        pick = rng.integers(0, len(parts), len(parts))
-        Ab = np.vstack([parts[i][0] for i in pick])  # (A, b, v, vbat) per flight
-        bb = np.concatenate([parts[i][1] for i in pick])
-        boots.append(np.linalg.lstsq(Ab, bb, rcond=None)[0])
+    boots = [
+        _solve(parts, rng.integers(0, len(parts), len(parts)))
+        for _ in range(BOOTSTRAP if len(parts) > 1 else 0)
+    ]
     std = np.std(boots, axis=0) if boots else np.full(2, np.nan)
     if not k[0] > 0:
         raise FlightLogError(
@@ -159,9 +219,11 @@ def fit_thrust(records: list[FlightRecord], mass: float = NANOBENCH_MASS) -> Thr
         tuple(r.source for r in records),
         (float(vs.min()), float(vs.max())),
         (float(vb.min()), float(vb.max())),
+        freewheel=vf,
+        freewheel_std=vf_std,
     )
     ratios = []
-    for A_f, b_f, _, _ in parts:
+    for A_f, b_f, *_ in parts:
         pred = A_f @ k
         ratios.append(float(pred @ b_f / (pred @ pred)))
     return replace(
@@ -177,7 +239,7 @@ def thrust_residuals(fit: ThrustFit, rec: FlightRecord) -> dict[str, float]:
     to what the cubic needs at the logged voltage (nan without 20 hover samples)."""
     sel = fit_window(rec)
     az = vertical_acceleration(rec)
-    v = rec.vbat[sel, None] * rec.duty[sel] / 65535.0
+    v = fit.motor_volts(rec.duty[sel], rec.vbat[sel, None])
     r33 = tilt_cosine(rec)
     pred = fit.thrust(v).sum(axis=1) / fit.mass * r33[sel] - GRAVITY
     out = {"az_rmse": rmse(pred - az[sel])}
@@ -212,12 +274,18 @@ def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
         battery_range=fit.battery_range,
         thrust_ratio=fit.thrust_ratio,
         thrust_spread=None if np.isnan(fit.thrust_spread) else fit.thrust_spread,
+        freewheel_drop=fit.freewheel,
         identifiable=(
             "thrust_cubic / mass only: mass is the stated take-off weight, not fitted (a "
             "heavier drone with proportionally stronger motors flies the same); the cubic is "
             f"the firmware's 2.1+ curve scaled by {fit.thrust_ratio:.3f} plus "
             f"{fit.scale[1] * fit.mass * 1e3:.1f} mN per motor, fitted over v = "
             f"{fit.v_range[0]:.2f}-{fit.v_range[1]:.2f} V"
+            + (
+                ""
+                if fit.freewheel is None
+                else f" of motor voltage (vbat x duty less a {fit.freewheel:.3f} V freewheel drop)"
+            )
         ),
         fitted_on=tuple(Path(f).name for f in fit.flights),
         held_out=tuple(Path(r.source).name for r in held_out),
@@ -233,7 +301,10 @@ def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
 
 def hover_duty(fit: ThrustFit, thrust: np.ndarray, vbat: np.ndarray) -> np.ndarray:
     """(N,) the duty (0-65535) at which the cubic gives ``thrust`` (N per motor) at battery
-    voltage ``vbat`` (V): the cubic inverted on its rising branch."""
+    voltage ``vbat`` (V): the cubic inverted on its rising branch for the motor voltage v,
+    and ``motor_volts`` inverted for the duty, (v + V_f) / (vbat + V_f)."""
     vv = np.linspace(0.0, 4.5, 9001)
     curve = np.maximum.accumulate(fit.thrust(vv))
-    return np.interp(thrust, curve, vv) / vbat * 65535.0
+    v = np.interp(thrust, curve, vv)
+    vf = fit.freewheel or 0.0
+    return (v + vf) / (np.asarray(vbat) + vf) * 65535.0

@@ -1,8 +1,10 @@
 """The calibrated vehicle file (``vehicle.json``): what ``quadlab calibrate`` fitted, read
 back with every key checked.
 
-Keys: ``mass`` (kg, > 0) and ``thrust_cubic`` (c0..c3, N per motor in v = vbat x duty /
-65535 V, rising with duty over [0, 4.2] V) are required; ``thrust_cubic_std`` (its
+Keys: ``mass`` (kg, > 0) and ``thrust_cubic`` (c0..c3, N per motor in the motor voltage,
+v = vbat x duty / 65535 V less any ``freewheel_drop``, rising over [0, 4.2] V) are
+required; ``freewheel_drop`` (V, in [0, 1.5]: the motors run at vbat d - (1 - d)
+freewheel_drop on duty d; absent: 0, the firmware's structure), ``thrust_cubic_std`` (its
 spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_ratio``,
 ``thrust_spread`` (one flight's thrust against the curve, a standard deviation),
 ``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports;
@@ -31,11 +33,12 @@ from quadlab.control.battery_compensation import (
     FULL_BATTERY,
     NOMINAL_BATTERY,
     compensated_thrust,
+    motor_volts,
 )
 from quadlab.control.disturbances import check_estimate_error, check_estimate_error_time
 from quadlab.control.errors import ControlError
 from quadlab.control.scenarios import check_tracking_scale
-from quadlab.control.vehicle import CRAZYFLIE, VehicleParams, load_vehicle
+from quadlab.control.vehicle import CRAZYFLIE, MAX_FREEWHEEL, VehicleParams, load_vehicle
 
 FORMAT = "quadlab-vehicle-1"
 REFINED_RANGES = {
@@ -57,6 +60,7 @@ class VehicleFile:
     battery_range: tuple[float, float] | None = None
     thrust_ratio: float | None = None
     thrust_spread: float | None = None
+    freewheel_drop: float | None = None
     identifiable: str = ""
     fitted_on: tuple[str, ...] = ()
     held_out: tuple[str, ...] = ()
@@ -72,8 +76,15 @@ class VehicleFile:
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
-        """N per motor at v = vbat x duty / 65535 (V)."""
+        """N per motor at the motor voltage v (V): vbat x duty / 65535, less the freewheel
+        drop where the file has one (``motor_volts``)."""
         return np.polynomial.polynomial.polyval(np.asarray(v, dtype=float), self.thrust_cubic)
+
+    def motor_volts(self, duty: np.ndarray, vbat: np.ndarray) -> np.ndarray:
+        """V the motors run at on duty ``duty`` (0-65535) of a battery at ``vbat`` V
+        (``battery_compensation.motor_volts`` with this file's ``freewheel_drop``)."""
+        d = np.asarray(duty, dtype=float) / 65535.0
+        return motor_volts(d, vbat, self.freewheel_drop or 0.0)
 
     def rotor_thrust(self, command: np.ndarray, vbat: float) -> np.ndarray:
         """N per motor that this drone makes of the firmware's thrust commands ``command``
@@ -81,7 +92,9 @@ class VehicleFile:
         firmware's battery compensation (``motors.c``) turns a command into the motor
         voltage its own cubic says gives that thrust (none below THRUST_MIN; at most the
         battery's, full duty), and this drone's cubic turns that voltage into thrust."""
-        return compensated_thrust(command, vbat, self.thrust_cubic)
+        return compensated_thrust(
+            command, vbat, self.thrust_cubic, freewheel=self.freewheel_drop or 0.0
+        )
 
     def max_thrust(self, vbat: float) -> float:
         """N: the four motors at full duty on a battery at ``vbat`` V."""
@@ -123,6 +136,7 @@ class VehicleFile:
         return self.body(body).with_changes(
             motor_cubic=tuple(self.thrust_cubic),
             battery=vb,
+            freewheel_drop=self.freewheel_drop or 0.0,
             rotor_speed_max=float(np.sqrt(full / body.k_thrust)),
             name=name or "calibrated",
         )
@@ -252,6 +266,14 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
                 f"{source}: battery_range: expected 0 < low <= high <= 5 V, got {[lo, hi]}"
             )
         kw["battery_range"] = (lo, hi)
+    _scalar(
+        doc,
+        "freewheel_drop",
+        kw,
+        lambda x: 0 <= x <= MAX_FREEWHEEL,
+        f"a voltage in [0, {MAX_FREEWHEEL:g}] V",
+        source,
+    )
     for key in ("thrust_ratio", "thrust_spread"):
         if doc.get(key) is not None:
             kw[key] = _numbers([doc[key]], 1, f"{source}: {key}")[0]

@@ -1,9 +1,10 @@
-"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--no-body]
-[--refine] [--json]``: fit the vehicle to real flights (``control.calibration``).
+"""``quadlab calibrate LOGS... --out vehicle.json [--holdout LOGS...] [--mass KG] [--freewheel]
+[--no-body] [--refine] [--json]``: fit the vehicle to real flights (``control.calibration``).
 
 First the equation-error fit of the steady thrust curve: the firmware's cubic in v = vbat x
 duty / 65535, scaled and offset, against the motion-capture vertical acceleration
-(``calibration.thrust``), then, unless ``--no-body``, the motor time constant and the rotor
+(``calibration.thrust``; with ``--freewheel`` in the motor voltage a freewheel drop leaves),
+then, unless ``--no-body``, the motor time constant and the rotor
 drag by equation error too (``calibration.body``). With ``--refine``, then the
 simulation-error refinement of the
 motor lag, inertia and rotor drag on closed-loop replays of the training flights
@@ -44,6 +45,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "default NanoBench's stated 0.027)",
     )
     p.add_argument(
+        "--freewheel",
+        action="store_true",
+        help="fit the motors' freewheel drop too: the cubic in the motor voltage vbat x duty "
+        "- (1 - duty) V_f rather than the firmware's vbat x duty (held out on the shared "
+        "flights: 0.238 against 0.268 m/s^2)",
+    )
+    p.add_argument(
         "--no-body",
         action="store_true",
         help="keep the default body's motor lag and rotor drag (default: fit both to the "
@@ -79,7 +87,9 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(f"quadlab: left out: {line}", file=sys.stderr)
     if not train:
         raise FlightLogError("no usable flight to fit on (each was left out: see above)")
-    fit = fit_thrust(train, NANOBENCH_MASS if args.mass is None else args.mass)
+    fit = fit_thrust(
+        train, NANOBENCH_MASS if args.mass is None else args.mass, freewheel=args.freewheel
+    )
     veh = with_estimate_error(to_vehicle_file(fit, test), train)
     body = None
     if not args.no_body:
@@ -106,6 +116,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         **veh.as_dict(),
         "scale": fit.scale.tolist(),
         "scale_std": fit.scale_std.tolist(),
+        "freewheel_drop_std": None if math.isnan(fit.freewheel_std) else fit.freewheel_std,
         "left_out": skipped + skipped_test,
         "body": body,
         "refine": refined,
@@ -124,12 +135,20 @@ def _calibrate(args: argparse.Namespace) -> int:
             else "no flight held out"
         )
         print(
-            f"thrust per motor = {c} (c0..c3, N in v = vbat duty / 65535) at mass "
+            f"thrust per motor = {c} (c0..c3, N in "
+            + ("v = vbat duty / 65535" if fit.freewheel is None else "the motor voltage")
+            + ") at mass "
             f"{veh.mass:g} kg: {veh.thrust_ratio:.3f} of the firmware's curve plus "
             f"{fit.scale[1] * fit.mass * 1e3:.1f} mN ({_spread(fit.scale_std[0] / fit.scale[0])}"
             f"); vertical acceleration RMSE {r['train']['mean']:.3f} m/s^2 "
             f"mean on {len(train)} training flights, {held} -> {args.out}"
         )
+        if fit.freewheel is not None:
+            sd = "" if math.isnan(fit.freewheel_std) else f" +- {fit.freewheel_std:.2f}"
+            print(
+                f"freewheel drop {fit.freewheel:.3f}{sd} V: the cubic is in the motor voltage "
+                "vbat x duty - (1 - duty) V_f (not the firmware's own structure)"
+            )
         _print_mellinger_advice(hover)
         if veh.estimate_error is not None:
             cm = " / ".join(f"{x * 100:.1f}" for x in veh.estimate_error)
