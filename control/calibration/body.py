@@ -42,7 +42,13 @@ import numpy as np
 from quadlab.control.calibration.thrust import BOOTSTRAP, ThrustFit
 from quadlab.control.calibration.vehicle_file import VehicleFile
 from quadlab.control.errors import FlightLogError
-from quadlab.control.flightlogs.metrics import SMOOTHING, fit_window, tilt_cosine
+from quadlab.control.flightlogs.metrics import (
+    SMOOTHING,
+    fit_window,
+    smoothed,
+    tilt_cosine,
+    vertical_acceleration,
+)
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.vehicle import CRAZYFLIE, GRAVITY, VehicleParams
 
@@ -91,13 +97,6 @@ class BodyFit:
         )
 
 
-def _smooth(rec: FlightRecord, x: np.ndarray, deriv: int = 0) -> np.ndarray:
-    from scipy.signal import savgol_filter
-
-    dt = float(np.median(np.diff(rec.t)))
-    return savgol_filter(x, *SMOOTHING, deriv=deriv, delta=dt, axis=0)
-
-
 def _as_acceleration(rec: FlightRecord, x: np.ndarray) -> np.ndarray:
     """x (N,), a signal in the units of an acceleration, smoothed as the motion-capture
     accelerations are: the Savitzky-Golay second derivative's kernel h2 is (1, -2, 1) / dt^2
@@ -135,7 +134,7 @@ def _lag_table(rec: FlightRecord, thrust: ThrustFit) -> np.ndarray:
     """(len(TAU_GRID),) the flight's sum of squared vertical-acceleration errors at each
     tabulated motor time constant."""
     sel = _sel(rec)
-    az = _smooth(rec, rec.position[:, 2], 2)
+    az = vertical_acceleration(rec)
     f = thrust.thrust(thrust.motor_volts(rec.duty, rec.vbat[:, None])).sum(axis=1)
     r33 = tilt_cosine(rec)
     dt = float(np.median(np.diff(rec.t)))
@@ -159,20 +158,6 @@ def _minimum(table: np.ndarray) -> float:
     return float(TAU_GRID[k] + (0.5 * (y0 - y2) / den * step if den > 0 else 0.0))
 
 
-def _rotation(q: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) body to world from quaternions (N, 4) [x, y, z, w] (normalised here)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q.T
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
-
-
 def _drag_rows(
     rec: FlightRecord, thrust: ThrustFit, body: VehicleParams
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -180,9 +165,11 @@ def _drag_rows(
     constant body-frame force): x the default body's rotor drag force per unit scale, y
     the measured body-frame horizontal force (N), x and y stacked."""
     sel = _sel(rec)
-    a = _smooth(rec, rec.position, 2)[sel]
-    v = _smooth(rec, rec.position, 1)[sel]
-    rot = _rotation(rec.quaternion[sel])
+    a = smoothed(rec, rec.position, 2)[sel]
+    v = smoothed(rec, rec.position, 1)[sel]
+    from scipy.spatial.transform import Rotation
+
+    rot = Rotation.from_quat(rec.quaternion[sel]).as_matrix()  # [x, y, z, w], normalised
     spec = np.einsum("nji,nj->ni", rot, a + np.array([0.0, 0.0, GRAVITY]))
     vb = np.einsum("nji,nj->ni", rot, v)
     f = np.maximum(thrust.thrust(thrust.motor_volts(rec.duty[sel], rec.vbat[sel, None])), 0.0)

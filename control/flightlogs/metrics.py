@@ -13,12 +13,19 @@ EDGE = 0.5
 transients)."""
 
 
-def vertical_acceleration(rec: FlightRecord) -> np.ndarray:
-    """(N,) m/s^2: the motion-capture height differentiated twice (Savitzky-Golay)."""
+def smoothed(rec: FlightRecord, x: np.ndarray, deriv: int = 0) -> np.ndarray:
+    """x (N, ...) sampled at ``rec.t``, smoothed (Savitzky-Golay, SMOOTHING, along the
+    first axis) and differentiated ``deriv`` times (per s^deriv): the motion-capture
+    velocities and accelerations the fits use."""
     from scipy.signal import savgol_filter
 
     dt = float(np.median(np.diff(rec.t)))
-    return savgol_filter(rec.position[:, 2], *SMOOTHING, deriv=2, delta=dt)
+    return savgol_filter(x, *SMOOTHING, deriv=deriv, delta=dt, axis=0)
+
+
+def vertical_acceleration(rec: FlightRecord) -> np.ndarray:
+    """(N,) m/s^2: the motion-capture height differentiated twice (``smoothed``)."""
+    return smoothed(rec, rec.position[:, 2], 2)
 
 
 def fit_window(rec: FlightRecord) -> np.ndarray:
@@ -39,11 +46,7 @@ def tilt_cosine(rec: FlightRecord) -> np.ndarray:
 
 def hover_mask(rec: FlightRecord, az: np.ndarray) -> np.ndarray:
     """(N,) bool: samples in hover (|v| < 0.1 m/s and |a| < 0.5 m/s^2) inside fit_window."""
-    from scipy.signal import savgol_filter
-
-    dt = float(np.median(np.diff(rec.t)))
-    ax = savgol_filter(rec.position[:, 0], *SMOOTHING, deriv=2, delta=dt)
-    ay = savgol_filter(rec.position[:, 1], *SMOOTHING, deriv=2, delta=dt)
+    ax, ay = smoothed(rec, rec.position[:, :2], 2).T
     speed = np.linalg.norm(rec.velocity, axis=1)
     return fit_window(rec) & (speed < 0.1) & (np.sqrt(ax**2 + ay**2 + az**2) < 0.5)
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from quadlab.control.calibration.body import BodyFit, _lag, _rotation, fit_body
+from quadlab.control.calibration.body import BodyFit, _lag, fit_body
 from quadlab.control.calibration.thrust import ThrustFit
 from quadlab.control.errors import FlightLogError
 from quadlab.control.flightlogs.record import FlightRecord, Phase
@@ -45,7 +45,9 @@ def _synthetic(tau: float, drag: float, seed: int, seconds: float = 20.0) -> Fli
     roll, pitch = 0.15 * np.sin(2 * np.pi * f1 * t + p1), 0.15 * np.sin(2 * np.pi * f2 * t + p2)
     sr, cr, sp, cp = np.sin(roll / 2), np.cos(roll / 2), np.sin(pitch / 2), np.cos(pitch / 2)
     quat = np.column_stack([sr * cp, cr * sp, -sr * sp, cr * cp])  # pitch after roll
-    rot = _rotation(quat)
+    from scipy.spatial.transform import Rotation
+
+    rot = Rotation.from_quat(quat).as_matrix()
     amps, phases = rng.uniform(0.02, 0.05, 4), rng.uniform(0, 6, 4)
     freqs = (0.7, 1.9, 3.1, 5.3)
     wiggle = sum(
