@@ -195,10 +195,7 @@ def read_nanobench(path: str | Path) -> FlightRecord:
     cmd = col.get(COMMAND)
     cmd = None if cmd is None else cmd[keep]
     phases = detect_phases(t, pos[:, 2], str(path), duty[keep])
-    air = next((p for p in phases if p.name == "airborne"), None)
-    nulls = null_setpoints(
-        t, sp[keep], None if air is None else (air.start, air.end), cmd, controller
-    )
+    nulls = null_setpoints(t, sp[keep], phases, cmd, controller)
     rec = FlightRecord(
         source=str(path),
         format="nanobench-csv",

@@ -26,7 +26,10 @@ of its length); ``control.replay`` streams it there.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from quadlab.control.flightlogs.record import Phase
 
 PID_THRUST_MIN = 20000.0
 """The PID's least nonzero collective command (``PID_VEL_THRUST_MIN``,
@@ -81,7 +84,7 @@ def _nonnegative_blend(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[flo
 def null_setpoints(
     t: np.ndarray,
     setpoint: np.ndarray | None,
-    airborne: tuple[float, float] | None,
+    phases: Sequence[Phase],
     command: np.ndarray | None = None,
     controller: str | None = None,
 ) -> tuple[tuple[float, float], ...]:
@@ -91,7 +94,8 @@ def null_setpoints(
     Args:
         t: (N,) s, ascending.
         setpoint: (N, 3) m, the logged position setpoint, or None.
-        airborne: the airborne phase (start, end) s, or None (then there are none).
+        phases: the flight's phases (``phases.detect_phases``): every airborne one is
+            searched (none: no spans).
         command: (N,) the PID's logged collective command (0-65535), or None; read only
             when ``controller`` is 'pid' and the signal is live (its airborne median above
             PID_THRUST_MIN: another controller leaves the PID's log at 0).
@@ -101,9 +105,12 @@ def null_setpoints(
     period); adjacent spans merge.
     """
     n = len(t)
-    if airborne is None or n < 3:
+    air = np.zeros(n, bool)
+    for p in phases:
+        if p.name == "airborne":
+            air |= (t >= p.start) & (t <= p.end)
+    if n < 3 or not air.any():
         return ()
-    air = (t >= airborne[0]) & (t <= airborne[1])
     hit = np.zeros(n, bool)
     if setpoint is not None:
         hit |= _blend_rows(np.asarray(setpoint, dtype=float), air)

@@ -143,7 +143,6 @@ def read_usdlog(path: str | Path) -> FlightRecord:
     t, est = t[keep], est[keep]
     sp = None if sp is None else sp[keep]
     phases = detect_phases(t, est[:, 2], str(path), None if duty is None else duty[keep])
-    air = next((p for p in phases if p.name == "airborne"), None)
     cmd = ff.get("controller.cmd_thrust")
     cmd = None if cmd is None else np.asarray(cmd, dtype=float)[keep]
     return FlightRecord(
@@ -159,6 +158,6 @@ def read_usdlog(path: str | Path) -> FlightRecord:
         phases=phases,
         signals=signals,
         repairs=tuple(repairs + more),
-        null_setpoints=null_setpoints(t, sp, None if air is None else (air.start, air.end)),
+        null_setpoints=null_setpoints(t, sp, phases),
         metadata={"events": {k: len(v["timestamp"]) for k, v in events.items()}},
     )

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from quadlab.control.flightlogs import read_log
 from quadlab.control.flightlogs.null_setpoint import PID_THRUST_MIN, null_setpoints
+from quadlab.control.flightlogs.record import Phase
 
 NB = "nanobench/"
 RATE = 100.0
@@ -24,7 +25,7 @@ def _stream(n: int = 400) -> tuple[np.ndarray, np.ndarray]:
     return t, np.column_stack([np.cos(a), np.sin(a), np.ones(n)])
 
 
-AIR = (0.5, 3.5)
+AIR = (Phase("airborne", 0.5, 3.5),)
 
 
 def _same(spans, want, tol: float = 1e-9) -> bool:
@@ -47,7 +48,7 @@ def test_steps_and_ordinary_rows_are_not_null_setpoints():
     sp[150:] += [0.3, -0.2, -0.4]  # a go-to: a step that stays
     sp[250] = 0.5 * (sp[249] + sp[251])  # a row between its neighbours
     assert null_setpoints(t, sp, AIR) == ()
-    assert null_setpoints(t, sp, None) == ()
+    assert null_setpoints(t, sp, ()) == ()
 
 
 def test_the_pid_command_below_its_floor_is_a_zero_thrust_tick():
