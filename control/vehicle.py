@@ -51,6 +51,11 @@ class VehicleParams:
         rotor_drag: (k_d, k_d, k_z) rotor drag / induced inflow, kg/rad
             (10.2506e-7, 10.2506e-7, 7.553e-7).
         body_drag: parasitic drag (c_Dx, c_Dy, c_Dz), N/(m/s)^2 (0 for the Crazyflie).
+        rotor_height: m, the rotor hubs' height above the centre of mass along the body z
+            axis, within +-arm (0, default). The rotor drag acts at the hubs, so in forward
+            flight it pitches the body back, a moment the attitude loop has to hold
+            (``calibration.body`` fits it from logged flights: 2.4 cm on NanoBench's
+            Crazyflie 2.1, whose battery hangs under the board).
         motor_cubic: the drone's steady thrust per motor, c0..c3 in N per motor volt
             (v = vbat x duty / 65535), as ``quadlab calibrate`` fits it; None (default): the
             drone is the one the firmware believes, so a firmware loop's thrust command
@@ -82,6 +87,7 @@ class VehicleParams:
     drag: bool = True
     rotor_drag: tuple[float, float, float] = (10.2506e-7, 10.2506e-7, 7.553e-7)
     body_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotor_height: float = 0.0
     motor_cubic: tuple[float, float, float, float] | None = None
     battery: float = NOMINAL_BATTERY
     freewheel_drop: float = 0.0
@@ -109,6 +115,12 @@ class VehicleParams:
             raise ControlError(
                 f"vehicle {self.name}: battery must be a voltage in ({MIN_BATTERY:g}, 4.4] V, "
                 f"got {self.battery!r}"
+            )
+        h = self.rotor_height
+        if not (isinstance(h, (int, float)) and np.isfinite(h) and abs(h) <= self.arm):
+            raise ControlError(
+                f"vehicle {self.name}: rotor_height must be a height in [-arm, arm] = "
+                f"[{-self.arm:g}, {self.arm:g}] m, got {h!r}"
             )
         fw = self.freewheel_drop
         if not (isinstance(fw, (int, float)) and np.isfinite(fw) and 0 <= fw <= MAX_FREEWHEEL):
@@ -194,9 +206,10 @@ class VehicleParams:
 
     @property
     def rotor_positions(self) -> np.ndarray:
-        """(4, 3) rotor hub positions in the body frame, m."""
-        c = self.arm / np.sqrt(2.0)
-        return np.array([[c, c, 0.0], [c, -c, 0.0], [-c, -c, 0.0], [-c, c, 0.0]])
+        """(4, 3) rotor hub positions in the body frame, m (``rotor_height`` above the
+        centre of mass)."""
+        c, h = self.arm / np.sqrt(2.0), float(self.rotor_height)
+        return np.array([[c, c, h], [c, -c, h], [-c, -c, h], [-c, c, h]])
 
     @property
     def max_thrust(self) -> float:

@@ -27,6 +27,24 @@ fitted and dropped). s is linear least squares over every training sample. On th
 split: 1.55 (the replay refinement, ``calibration.refine``, found 1.56 by simulation error
 on the same flights).
 
+**Rotor height.** The rotor drag acts at the hubs, ``h`` above the centre of mass, so it
+makes a moment r x f = (-h f_y, h f_x, 0) with f the body-frame rotor drag above. Below
+the attitude loop's bandwidth the motors' torque holds the body against it: with each
+motor's thrust lagged by the fitted tau and tau_m = sum over the rotors of r_xy x F_i,
+
+    tau_m,x = h f_y + c_x,flight,  tau_m,y = -h f_x + c_y,flight,
+
+both sides low-passed below MOMENT_CUTOFF (zero phase), c a constant torque per flight
+(the centre of mass off the board's centre, unequal motors; fitted and dropped). h is
+linear least squares over every training sample; the body's angular acceleration, left
+out, moves it 0.4 % with the default inertia. On the official split: 2.4 cm above, with a
+correlation of 0.96 between the two sides (one value for every flight that moves, 2.1-2.6
+cm each). The moment scales with the arm the torques are computed with
+(``VehicleParams.arm``), and the motors' torque with the thrust curve's slope: the height
+is identified against the curve (fitted on all 35 shared flights, 10 % shallower at hover,
+it is 2.15 cm: the same moment against the motors' torque), so its bootstrap spread, with
+the curve held, understates it by the curve's spread.
+
 Spreads: a flight-level bootstrap (flights resampled; their samples are correlated).
 Accelerations and velocities are the motion-capture position differentiated (Savitzky-
 Golay), over ``metrics.fit_window`` with every motor running.
@@ -54,6 +72,18 @@ from quadlab.control.vehicle import CRAZYFLIE, GRAVITY, VehicleParams
 
 TAU_GRID = np.arange(0.0, 0.2005, 0.001)
 """s: the motor time constants tabulated (0 to 200 ms, 1 ms apart)."""
+MOMENT_CUTOFF = 1.0
+"""Hz: the rotor height's moment balance is fitted below this (a second-order Butterworth
+low-pass run forwards and backwards on both sides): the attitude loop holds the body level
+against slow moments, while the logged duty's faster torque (the rate loop's) is
+aliased at 100 Hz and hardly correlates with the body's angular acceleration."""
+
+IDENTIFIABLE = (
+    "; rotor_height against the cubic's slope (the flights fix the drag's moment against the"
+    " motors' torque); the inertia not at all (the 100 Hz duty's fast torque hardly"
+    " correlates with the angular acceleration)"
+)
+"""What the body fit adds to a vehicle file's ``identifiable``."""
 
 
 @dataclass(frozen=True)
@@ -63,24 +93,30 @@ class BodyFit:
     Attributes:
         motor_time_constant, motor_time_constant_std: s.
         rotor_drag_scale, rotor_drag_scale_std: multiples of the default body's rotor drag.
+        rotor_height, rotor_height_std: m above the centre of mass.
         train, held_out: per side, {'az': flight -> its vertical-acceleration RMSE with
             the fitted lag, 'drag': flight -> its horizontal body-frame specific-force RMSE
-            with the fitted drag, 'no_drag': the same with none} (m/s^2).
+            with the fitted drag, 'no_drag': the same with none} (m/s^2), and
+            {'moment': flight -> the low-passed roll and pitch torque's RMSE with the fitted
+            rotor height, 'no_moment': the same at the centre of mass} (N m).
     """
 
     motor_time_constant: float
     motor_time_constant_std: float
     rotor_drag_scale: float
     rotor_drag_scale_std: float
+    rotor_height: float = 0.0
+    rotor_height_std: float = float("nan")
     train: dict[str, dict[str, float]] = field(default_factory=dict)
     held_out: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def apply(self, vfile: VehicleFile) -> VehicleFile:
-        """``vfile`` with the fitted motor time constant and rotor drag, their spreads
-        (``refined_std``; none from a single flight) and the fit's residuals
+        """``vfile`` with the fitted motor time constant, rotor drag and rotor height, their
+        spreads (``refined_std``; none from a single flight) and the fit's residuals
         (``residuals['body']``)."""
         std = dict(vfile.refined_std or {})
-        for key in ("motor_time_constant", "rotor_drag_scale"):  # a spread needs two flights
+        keys = ("motor_time_constant", "rotor_drag_scale", "rotor_height")
+        for key in keys:  # a spread needs two flights
             value = getattr(self, key + "_std")
             if np.isfinite(value):
                 std[key] = value
@@ -92,9 +128,18 @@ class BodyFit:
             vfile,
             motor_time_constant=self.motor_time_constant,
             rotor_drag_scale=self.rotor_drag_scale,
+            rotor_height=self.rotor_height,
             refined_std=std,
             residuals=res,
+            identifiable=_with_identifiable(vfile.identifiable),
         )
+
+
+def _with_identifiable(text: str) -> str:
+    """A vehicle file's ``identifiable`` with the body fit's words (once)."""
+    if IDENTIFIABLE in text:
+        return text
+    return text + IDENTIFIABLE if text else IDENTIFIABLE.removeprefix("; ")
 
 
 def _as_acceleration(rec: FlightRecord, x: np.ndarray) -> np.ndarray:
@@ -180,20 +225,68 @@ def _drag_rows(
     return x.ravel(), y.ravel()
 
 
+def _moment_rows(
+    rec: FlightRecord, thrust: ThrustFit, body: VehicleParams, tau: float, scale: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(x (2n,), y (2n,)) of one flight (module docstring, rotor height): x the moment
+    balance's side per metre of rotor height, (f_y, -f_x) with f the body-frame rotor drag
+    of ``scale`` times ``body``'s (N), y the motors' roll and pitch torque from the logged
+    duty, each motor's thrust lagged by ``tau`` (s) (N m); both low-passed below
+    MOMENT_CUTOFF over the span of the fit's samples, each axis's mean removed, x and y
+    stacked."""
+    from quadlab.control.firmware import ROTOR_MOTORS
+    from scipy.signal import butter, sosfiltfilt
+    from scipy.spatial.transform import Rotation
+
+    sel = _sel(rec)
+    idx = np.flatnonzero(sel)
+    span = slice(int(idx[0]), int(idx[-1]) + 1)
+    dt = float(np.median(np.diff(rec.t)))
+    volts = thrust.motor_volts(rec.duty[span], rec.vbat[span, None])
+    f = np.nan_to_num(np.maximum(thrust.thrust(volts), 0.0))[:, list(ROTOR_MOTORS)]
+    lagged = np.column_stack([_lag(f[:, i], dt, tau) for i in range(4)])
+    r = body.rotor_positions
+    torque = np.column_stack([lagged @ r[:, 1], -(lagged @ r[:, 0])])
+    rot = Rotation.from_quat(rec.quaternion[span]).as_matrix()
+    vb = np.einsum("nji,nj->ni", rot, smoothed(rec, rec.position, 1)[span])
+    w = np.sqrt(np.maximum(lagged, 0.0) / body.k_thrust).sum(axis=1)
+    drag = -scale * body.rotor_drag[0] * w[:, None] * vb[:, :2]
+    sos = butter(2, MOMENT_CUTOFF, fs=1.0 / dt, output="sos")
+    keep = sel[span]
+    x = sosfiltfilt(sos, np.column_stack([drag[:, 1], -drag[:, 0]]), axis=0)[keep]
+    y = sosfiltfilt(sos, torque, axis=0)[keep]
+    x, y = x - x.mean(axis=0), y - y.mean(axis=0)
+    return x.ravel(), y.ravel()
+
+
 def _residuals(
-    records: list[FlightRecord], thrust: ThrustFit, body: VehicleParams, tau: float, scale: float
+    records: list[FlightRecord],
+    thrust: ThrustFit,
+    body: VehicleParams,
+    tau: float,
+    scale: float,
+    height: float,
 ) -> dict[str, dict[str, float]]:
     """Per flight (file name): the vertical-acceleration RMSE with the lag ``tau`` and the
     horizontal body-frame specific-force RMSE with the drag ``scale`` and with none
-    (m/s^2)."""
+    (m/s^2), the low-passed torque's RMSE with the rotor ``height`` and with none (N m)."""
     k = int(np.argmin(np.abs(TAU_GRID - tau)))
-    out: dict[str, dict[str, float]] = {"az": {}, "drag": {}, "no_drag": {}}
+    out: dict[str, dict[str, float]] = {
+        "az": {},
+        "drag": {},
+        "no_drag": {},
+        "moment": {},
+        "no_moment": {},
+    }
     for r in records:
         name = Path(r.source).name
         out["az"][name] = float(np.sqrt(_lag_table(r, thrust)[k] / _sel(r).sum()))
         x, y = _drag_rows(r, thrust, body)
         out["drag"][name] = float(np.sqrt(np.mean((scale * x - y) ** 2)) / thrust.mass)
         out["no_drag"][name] = float(np.sqrt(np.mean(y**2)) / thrust.mass)
+        xm, ym = _moment_rows(r, thrust, body, tau, scale)
+        out["moment"][name] = float(np.sqrt(np.mean((height * xm - ym) ** 2)))
+        out["no_moment"][name] = float(np.sqrt(np.mean(ym**2)))
     return out
 
 
@@ -203,9 +296,10 @@ def fit_body(
     body: VehicleParams = CRAZYFLIE,
     held_out: list[FlightRecord] | None = None,
 ) -> BodyFit:
-    """Fit the motor time constant and the rotor drag scale on ``records`` with the thrust
-    curve ``thrust`` (module docstring), judged on ``held_out``; ``body`` gives the default
-    rotor drag and the rotor thrust coefficient.
+    """Fit the motor time constant, the rotor drag scale and the rotor height on
+    ``records`` with the thrust curve ``thrust`` (module docstring), judged on
+    ``held_out``; ``body`` gives the default rotor drag, the rotor thrust coefficient and
+    the arm.
 
     Raises:
         FlightLogError: no flight, a flight without motion capture, duty or battery, or
@@ -227,19 +321,30 @@ def fit_body(
         raise FlightLogError("the body fit needs flights that move: the drag is not identifiable")
     tau = _minimum(tables.sum(axis=0))
     scale = float(sxy.sum() / sxx.sum())
+    moments = [_moment_rows(r, thrust, body, tau, scale) for r in records]
+    mxx = np.array([x @ x for x, _ in moments])
+    mxy = np.array([x @ y for x, y in moments])
+    height = float(np.clip(mxy.sum() / mxx.sum(), -body.arm, body.arm))
     rng = np.random.default_rng(0)
-    taus, scales = [], []
+    taus, scales, heights = [], [], []
     for _ in range(BOOTSTRAP if len(records) > 1 else 0):
         pick = rng.integers(0, len(records), len(records))
         taus.append(_minimum(tables[pick].sum(axis=0)))
         scales.append(sxy[pick].sum() / sxx[pick].sum())
-    train = _residuals(records, thrust, body, tau, scale)
-    test = _residuals(held_out or [], thrust, body, tau, scale)
+        heights.append(mxy[pick].sum() / mxx[pick].sum())
+    train = _residuals(records, thrust, body, tau, scale, height)
+    test = _residuals(held_out or [], thrust, body, tau, scale, height)
+
+    def spread(values: list[float]) -> float:
+        return float(np.std(values)) if values else float("nan")
+
     return BodyFit(
         motor_time_constant=tau,
-        motor_time_constant_std=float(np.std(taus)) if taus else float("nan"),
+        motor_time_constant_std=spread(taus),
         rotor_drag_scale=scale,
-        rotor_drag_scale_std=float(np.std(scales)) if scales else float("nan"),
+        rotor_drag_scale_std=spread(scales),
+        rotor_height=height,
+        rotor_height_std=spread(heights),
         train=train,
         held_out=test,
     )
@@ -261,6 +366,8 @@ def summary(fit: BodyFit) -> dict[str, Any]:
         "motor_time_constant_std": fit.motor_time_constant_std,
         "rotor_drag_scale": fit.rotor_drag_scale,
         "rotor_drag_scale_std": fit.rotor_drag_scale_std,
+        "rotor_height": fit.rotor_height,
+        "rotor_height_std": fit.rotor_height_std,
         "train": side(fit.train),
         "held_out": side(fit.held_out),
     }

@@ -8,8 +8,9 @@ freewheel_drop on duty d; absent: 0, the firmware's structure), ``thrust_cubic_s
 spread), ``battery_range`` ([low, high] V the fit's flights flew at), ``thrust_ratio``,
 ``thrust_spread`` (one flight's thrust against the curve, a standard deviation),
 ``identifiable``, ``fitted_on``, ``held_out`` and ``residuals`` are what the fit reports;
-``motor_time_constant`` (s) and ``rotor_drag_scale`` (a multiple of the default body's)
-what the body fit adds (``body``, by equation error), ``inertia_scale`` what the replay
+``motor_time_constant`` (s), ``rotor_drag_scale`` (a multiple of the default body's) and
+``rotor_height`` (m, the rotor drag's moment arm above the centre of mass) what the body
+fit adds (``body``, by equation error), ``inertia_scale`` what the replay
 refinement adds (``refine``, which refits all three), and ``refined_std`` their spreads;
 ``estimate_error`` (m per axis) and ``estimate_error_time`` (s) the on-board estimate's
 error (``estimator``); ``mellinger_mass_thrust`` (counts per N) the drone's
@@ -45,9 +46,12 @@ REFINED_RANGES = {
     "motor_time_constant": (0.0, 0.5),
     "inertia_scale": (0.0, 10.0),
     "rotor_drag_scale": (-1e-12, 10.0),
+    "rotor_height": (-CRAZYFLIE.arm, CRAZYFLIE.arm),
 }
-"""The replay refinement's keys (``calibration.refine``) and their admissible (low, high]:
-the motor time constant in s, inertia and rotor drag as multiples of the default body's."""
+"""The body fit's and the replay refinement's keys (``calibration.body``,
+``calibration.refine``) and their admissible (low, high]: the motor time constant in s,
+inertia and rotor drag as multiples of the default body's, the rotor height in m (within
+the default body's arm, as ``VehicleParams.rotor_height``)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,7 @@ class VehicleFile:
     motor_time_constant: float | None = None
     inertia_scale: float | None = None
     rotor_drag_scale: float | None = None
+    rotor_height: float | None = None
     refined_std: dict[str, float] | None = None
     estimate_error: tuple[float, float, float] | None = None
     estimate_error_time: float | None = None
@@ -120,6 +125,8 @@ class VehicleFile:
             changes["inertia"] = tuple(self.inertia_scale * np.asarray(base.inertia))
         if self.rotor_drag_scale is not None:
             changes["rotor_drag"] = tuple(self.rotor_drag_scale * np.asarray(base.rotor_drag))
+        if self.rotor_height is not None:
+            changes["rotor_height"] = self.rotor_height
         return base.with_changes(**changes)
 
     def params(

@@ -175,6 +175,20 @@ def _calibrate(args: argparse.Namespace) -> int:
                 f"{body['train']['drag_mean']:.3f} m/s^2 mean on the training flights (without "
                 f"drag {body['train']['no_drag_mean']:.3f}){judged}"
             )
+            h_std = body["rotor_height_std"]
+            moment = (
+                f"; held out {held['moment_mean'] * 1e3:.3f} (at the centre "
+                f"{held['no_moment_mean'] * 1e3:.3f})"
+                if held
+                else ""
+            )
+            print(
+                f"body: the rotor drag acts {body['rotor_height'] * 100:.2f} cm"
+                + (f" +- {h_std * 100:.2f}" if math.isfinite(h_std) else "")
+                + " above the centre of mass; slow roll/pitch torque RMSE "
+                f"{body['train']['moment_mean'] * 1e3:.3f} mN m mean on the training flights "
+                f"(at the centre {body['train']['no_moment_mean'] * 1e3:.3f}){moment}"
+            )
         if refined is not None:
             ps = ", ".join(
                 f"{k} {v['value']:.4g} +- {v['std']:.2g}" for k, v in refined["parameters"].items()

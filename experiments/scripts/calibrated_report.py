@@ -22,6 +22,7 @@ Control, and State Estimation", arXiv 2603.09908, 2026; BSD-3-Clause):
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -115,7 +116,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("maps", nargs="+")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    doc = run(args.vehicle, args.maps)
+    try:
+        doc = run(args.vehicle, args.maps)
+    except QuadlabError as exc:  # a bad map or vehicle file: one line, exit 2
+        print(f"calibrated_report: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
     for r in doc["rows"]:
         head = f"{r['map']:14s} {r['vehicle']:18s} {'+'.join(r['setups']):38s}"
         if r["flight_ready"]:

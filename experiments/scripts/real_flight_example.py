@@ -3,8 +3,9 @@ library (the command-line equivalents are in README.md, "Real flights"):
 
 1. read a recorded flight (``control.flightlogs.read_log``) and say what it holds;
 2. calibrate the thrust curve on the official split's training flights
-   (``control.calibration.fit_thrust``), judged on the held-out ones, then the motor lag and
-   rotor drag (``calibration.body.fit_body``), and how much farther
+   (``control.calibration.fit_thrust``), judged on the held-out ones, then the motor lag,
+   rotor drag and the drag's height above the centre of mass (``calibration.body.fit_body``),
+   and how much farther
    off their paths the real flights flew than their replays (``calibration.tracking``, the
    scenario set's tracking scale);
 3. replay the held-out flight through its firmware controller on the calibrated drone
@@ -65,6 +66,7 @@ def run(world_path: str, battery: float | None = None, folder: Path = NANOBENCH)
             "battery_range": list(vfile.battery_range or ()),
             "motor_time_constant": vfile.motor_time_constant,
             "rotor_drag_scale": vfile.rotor_drag_scale,
+            "rotor_height": vfile.rotor_height,
             "tracking_scale": tracking.scale,
             "tracking_covers_held_out": tracking.covers_held_out(),
         },
@@ -99,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"calibrated: {c['thrust_ratio']:.3f} of the firmware's thrust per command, "
         f"held-out vertical acceleration RMSE {c['held_out_az_rmse']:.3f} m/s^2; motor lag "
-        f"{c['motor_time_constant'] * 1e3:.1f} ms, rotor drag x{c['rotor_drag_scale']:.2f}; real "
+        f"{c['motor_time_constant'] * 1e3:.1f} ms, rotor drag x{c['rotor_drag_scale']:.2f} "
+        f"{c['rotor_height'] * 100:.1f} cm above the centre of mass; real "
         f"flights up to {c['tracking_scale']:.2f}x as far off their paths as their replays"
     )
     print(

@@ -156,6 +156,8 @@ def test_a_weak_drone_is_refused_with_the_reason():
         ({"motor_cubic": (0.1, 0.2)}, "motor_cubic must be 4 finite numbers"),
         ({"motor_cubic": (-1.0, 0.0, 0.0, 0.0)}, "gives no thrust at full command"),
         ({"mellinger_mass_thrust": -5.0}, "mellinger_mass_thrust must be a positive number"),
+        ({"rotor_height": 0.05}, r"rotor_height must be a height in \[-arm, arm\]"),
+        ({"rotor_height": float("nan")}, "rotor_height must be"),
     ],
 )
 def test_bad_vehicle_values_are_named(change, words):
