@@ -77,6 +77,9 @@ MOMENT_CUTOFF = 1.0
 low-pass run forwards and backwards on both sides): the attitude loop holds the body level
 against slow moments, while the logged duty's faster torque (the rate loop's) is
 aliased at 100 Hz and hardly correlates with the body's angular acceleration."""
+MOMENT_MIN_SAMPLES = 20
+"""A flight with fewer fit samples gives the rotor height no rows (the zero-phase filter
+needs more than its padding)."""
 
 IDENTIFIABLE = (
     "; rotor_height against the cubic's slope (the flights fix the drag's moment against the"
@@ -240,6 +243,8 @@ def _moment_rows(
 
     sel = _sel(rec)
     idx = np.flatnonzero(sel)
+    if len(idx) < MOMENT_MIN_SAMPLES:  # too short to filter: the flight adds no rows
+        return np.zeros(0), np.zeros(0)
     span = slice(int(idx[0]), int(idx[-1]) + 1)
     dt = float(np.median(np.diff(rec.t)))
     volts = thrust.motor_volts(rec.duty[span], rec.vbat[span, None])
@@ -285,8 +290,9 @@ def _residuals(
         out["drag"][name] = float(np.sqrt(np.mean((scale * x - y) ** 2)) / thrust.mass)
         out["no_drag"][name] = float(np.sqrt(np.mean(y**2)) / thrust.mass)
         xm, ym = _moment_rows(r, thrust, body, tau, scale)
-        out["moment"][name] = float(np.sqrt(np.mean((height * xm - ym) ** 2)))
-        out["no_moment"][name] = float(np.sqrt(np.mean(ym**2)))
+        if len(ym):
+            out["moment"][name] = float(np.sqrt(np.mean((height * xm - ym) ** 2)))
+            out["no_moment"][name] = float(np.sqrt(np.mean(ym**2)))
     return out
 
 
@@ -324,14 +330,15 @@ def fit_body(
     moments = [_moment_rows(r, thrust, body, tau, scale) for r in records]
     mxx = np.array([x @ x for x, _ in moments])
     mxy = np.array([x @ y for x, y in moments])
-    height = float(np.clip(mxy.sum() / mxx.sum(), -body.arm, body.arm))
+    height = float(np.clip(mxy.sum() / mxx.sum(), -body.arm, body.arm)) if mxx.sum() > 0 else 0.0
     rng = np.random.default_rng(0)
     taus, scales, heights = [], [], []
     for _ in range(BOOTSTRAP if len(records) > 1 else 0):
         pick = rng.integers(0, len(records), len(records))
         taus.append(_minimum(tables[pick].sum(axis=0)))
         scales.append(sxy[pick].sum() / sxx[pick].sum())
-        heights.append(mxy[pick].sum() / mxx[pick].sum())
+        if mxx[pick].sum() > 0:
+            heights.append(mxy[pick].sum() / mxx[pick].sum())
     train = _residuals(records, thrust, body, tau, scale, height)
     test = _residuals(held_out or [], thrust, body, tau, scale, height)
 
@@ -351,15 +358,19 @@ def fit_body(
 
 
 def summary(fit: BodyFit) -> dict[str, Any]:
-    """JSON-ready: the parameters with their spreads and each side's mean residuals (m/s^2;
-    a side without flights is empty)."""
+    """JSON-ready: the parameters with their spreads and each side's mean and largest
+    residuals (m/s^2; the torque's N m; a side without flights is empty, a figure no flight
+    gave is NaN)."""
 
     def side(rows: dict[str, dict[str, float]]) -> dict[str, float]:
         if not rows or not rows["az"]:
             return {}
-        return {f"{k}_mean": float(np.mean(list(v.values()))) for k, v in rows.items()} | {
-            f"{k}_max": float(np.max(list(v.values()))) for k, v in rows.items()
-        }
+        out: dict[str, float] = {}
+        for k, v in rows.items():
+            x = list(v.values())
+            out[f"{k}_mean"] = float(np.mean(x)) if x else float("nan")
+            out[f"{k}_max"] = float(np.max(x)) if x else float("nan")
+        return out
 
     return {
         "motor_time_constant": fit.motor_time_constant,

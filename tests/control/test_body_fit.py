@@ -146,6 +146,21 @@ def test_the_fit_recovers_the_rotor_height_from_the_motors_torque():
     assert abs(level.rotor_height) < 0.001
 
 
+def test_a_flight_too_short_for_the_moment_filter_adds_no_rows_and_no_error():
+    """A flight with under MOMENT_MIN_SAMPLES fit samples (here 1.15 s, 15 of them) gives
+    the rotor height nothing, and a held-out side of only such flights reports NaN."""
+    import math
+
+    from quadlab.control.calibration.body import summary
+
+    short = _synthetic(0.03, 1.5, 7, seconds=1.15, height=0.024)
+    fit = fit_body([_synthetic(0.03, 1.5, 0, height=0.024), short], THRUST, held_out=[short])
+    assert fit.rotor_height == pytest.approx(0.024, rel=0.03)
+    assert "synthetic-7" not in fit.train["moment"] and "synthetic-7" in fit.train["az"]
+    held = summary(fit)["held_out"]
+    assert math.isnan(held["moment_mean"]) and math.isfinite(held["az_mean"])
+
+
 def test_flights_without_what_the_fit_needs_are_named():
     rec = _synthetic(0.04, 1.0, 0, seconds=4.0)
     with pytest.raises(FlightLogError, match="at least one flight"):
