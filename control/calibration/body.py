@@ -206,6 +206,14 @@ def _minimum(table: np.ndarray) -> float:
     return float(TAU_GRID[k] + (0.5 * (y0 - y2) / den * step if den > 0 else 0.0))
 
 
+def _drag_force(body: VehicleParams, f: np.ndarray, vb: np.ndarray) -> np.ndarray:
+    """(n, 2) N: ``body``'s rotor drag, x and y in the body frame, on the body-frame air
+    speeds vb (n, 3) m/s of rotors making f (n, 4) N each (their speeds sqrt(f / k_thrust),
+    the plant's per-rotor -k_d w v_body summed)."""
+    w = np.sqrt(np.maximum(f, 0.0) / body.k_thrust).sum(axis=1)
+    return -body.rotor_drag[0] * w[:, None] * vb[:, :2]
+
+
 def _drag_rows(
     rec: FlightRecord, thrust: ThrustFit, body: VehicleParams
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -220,9 +228,8 @@ def _drag_rows(
     rot = Rotation.from_quat(rec.quaternion[sel]).as_matrix()  # [x, y, z, w], normalised
     spec = np.einsum("nji,nj->ni", rot, a + np.array([0.0, 0.0, GRAVITY]))
     vb = np.einsum("nji,nj->ni", rot, v)
-    f = np.maximum(thrust.thrust(thrust.motor_volts(rec.duty[sel], rec.vbat[sel, None])), 0.0)
-    w = np.sqrt(f / body.k_thrust).sum(axis=1)
-    x = -body.rotor_drag[0] * w[:, None] * vb[:, :2]
+    f = thrust.thrust(thrust.motor_volts(rec.duty[sel], rec.vbat[sel, None]))
+    x = _drag_force(body, f, vb)
     y = thrust.mass * spec[:, :2]
     x, y = x - x.mean(axis=0), y - y.mean(axis=0)
     return x.ravel(), y.ravel()
@@ -254,8 +261,7 @@ def _moment_rows(
     torque = np.column_stack([lagged @ r[:, 1], -(lagged @ r[:, 0])])
     rot = Rotation.from_quat(rec.quaternion[span]).as_matrix()
     vb = np.einsum("nji,nj->ni", rot, smoothed(rec, rec.position, 1)[span])
-    w = np.sqrt(np.maximum(lagged, 0.0) / body.k_thrust).sum(axis=1)
-    drag = -scale * body.rotor_drag[0] * w[:, None] * vb[:, :2]
+    drag = scale * _drag_force(body, lagged, vb)
     sos = butter(2, MOMENT_CUTOFF, fs=1.0 / dt, output="sos")
     keep = sel[span]
     x = sosfiltfilt(sos, np.column_stack([drag[:, 1], -drag[:, 0]]), axis=0)[keep]
