@@ -69,6 +69,10 @@ class VehicleParams:
         freewheel_drop: V, with ``motor_cubic``: the motors run at vbat d - (1 - d)
             freewheel_drop on duty d (``battery_compensation.motor_volts``; 0, default: the
             firmware's vbat d).
+        calibrated_speed: m/s, the fastest the flights this drone was calibrated on flew
+            (``VehicleFile.max_speed``): beyond it the model (drag and its moment above
+            all) is an extrapolation, and a trajectory's summary says so; None (default):
+            no calibration, no such range. It changes no dynamics.
         mellinger_mass_thrust: the firmware parameter ``ctrlMel.massThrust`` (counts per N
             of collective thrust) the drone's Mellinger flies with; None: the firmware's
             default (132000). ``control.firmware.mellinger_hover_mass_thrust`` gives the
@@ -92,6 +96,7 @@ class VehicleParams:
     battery: float = NOMINAL_BATTERY
     freewheel_drop: float = 0.0
     mellinger_mass_thrust: float | None = None
+    calibrated_speed: float | None = None
     name: str = field(default="crazyflie2", compare=False)
 
     def __post_init__(self) -> None:
@@ -132,6 +137,12 @@ class VehicleParams:
             raise ControlError(
                 f"vehicle {self.name}: freewheel_drop belongs to a fitted motor_cubic (the "
                 "firmware's own curve is in vbat x duty)"
+            )
+        cs = self.calibrated_speed
+        if cs is not None and not (isinstance(cs, (int, float)) and np.isfinite(cs) and cs > 0):
+            raise ControlError(
+                f"vehicle {self.name}: calibrated_speed must be a positive speed (m/s) or "
+                f"None, got {cs!r}"
             )
         m = self.mellinger_mass_thrust
         if m is not None and not (isinstance(m, (int, float)) and np.isfinite(m) and m > 0):

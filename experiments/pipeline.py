@@ -114,8 +114,13 @@ class TrajectoryResult:
     def summary(self) -> dict:
         """JSON-ready summary (duration, segments, generation time, peak speed, clearance;
         for the smooth kinds also the time-optimal bound along the path under ``limits``'
-        thrust, ``trajopt.phase_plane``, and the duration over it)."""
+        thrust, ``trajopt.phase_plane``, and the duration over it; for a calibrated
+        vehicle's trajectory ``peak_over_calibrated_speed``, its peak speed over the fastest
+        the calibration's flights flew: above 1 the drone's model is extrapolated)."""
         limits = check_limits(self.trajectory, self.limits).as_dict()
+        cs = self.options.get("calibrated_speed")
+        if cs:
+            limits["peak_over_calibrated_speed"] = limits["peak_speed"] / cs
         if self.kind != "constant-velocity":  # a polyline's corners would need stops
             bound = phase_plane_bound(self.trajectory, self.limits.thrust_accel)
             limits.update(
@@ -196,6 +201,7 @@ def make_trajectory(
                 safe.trajectory,
                 safe.generation_time,
                 safe.margin_check,
+                _calibrated_speed(vehicle),
                 limits=lim,
             )
         return flight_ready_result(
@@ -220,6 +226,13 @@ def make_trajectory(
     )
     gen = time.perf_counter() - t0
     return TrajectoryResult(kind, p, traj, gen, verify_trajectory(world, traj, margin))
+
+
+def _calibrated_speed(vehicle: VehicleParams | None) -> dict:
+    """A summary's ``calibrated_speed`` (m/s) of a calibrated ``vehicle``: the fastest its
+    calibration's flights flew (``VehicleParams.calibrated_speed``); empty otherwise."""
+    cs = None if vehicle is None else vehicle.calibrated_speed
+    return {} if cs is None else {"calibrated_speed": cs}
 
 
 def optimized_margins(
@@ -347,6 +360,7 @@ def flight_ready_result(
         options.update(_point_mass_limit(fr.boxes, traj, limits.thrust_accel))
     limit_time = time.perf_counter() - t0 if point_mass else 0.0
     options["timings_s"] = {**fr.timings(), "limit": limit_time}
+    options.update(_calibrated_speed(vehicle))
     return TrajectoryResult(
         "min-snap-flight-ready",
         fr.plan,

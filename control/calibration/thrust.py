@@ -100,6 +100,9 @@ class ThrustFit:
         freewheel, freewheel_std: V, the motors' freewheel drop and its bootstrap spread
             where fitted (``fit_thrust(freewheel=True)``); None and nan otherwise (the
             firmware's structure: the motor voltage is vbat x duty).
+        max_speed: m/s, the fastest the training flights flew (motion capture, over their
+            fit samples): the speed up to which the calibrated model has been seen against
+            real flights (nan when not measured).
     """
 
     @property
@@ -119,6 +122,7 @@ class ThrustFit:
     flight_ratios: tuple[float, ...] = ()
     freewheel: float | None = None
     freewheel_std: float = float("nan")
+    max_speed: float = float("nan")
 
     @property
     def per_mass(self) -> np.ndarray:
@@ -230,7 +234,15 @@ def fit_thrust(
         fit,
         residuals={r.source: thrust_residuals(fit, r)["az_rmse"] for r in records},
         flight_ratios=tuple(ratios),
+        max_speed=max(_fastest(r) for r in records),
     )
+
+
+def _fastest(rec: FlightRecord) -> float:
+    """m/s: the flight's fastest motion-capture speed over its fit samples (0 without any)."""
+    sel = fit_window(rec)
+    speed = np.linalg.norm(rec.velocity[sel], axis=1)
+    return float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
 
 
 def thrust_residuals(fit: ThrustFit, rec: FlightRecord) -> dict[str, float]:
@@ -275,6 +287,7 @@ def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
         thrust_ratio=fit.thrust_ratio,
         thrust_spread=None if np.isnan(fit.thrust_spread) else fit.thrust_spread,
         freewheel_drop=fit.freewheel,
+        max_speed=fit.max_speed if np.isfinite(fit.max_speed) and fit.max_speed > 0 else None,
         identifiable=(
             "thrust_cubic / mass only: mass is the stated take-off weight, not fitted (a "
             "heavier drone with proportionally stronger motors flies the same); the cubic is "

@@ -17,7 +17,10 @@ error (``estimator``); ``mellinger_mass_thrust`` (counts per N) the drone's
 ``ctrlMel.massThrust`` where the lab has set it (``quadlab calibrate`` prints the value
 that makes this drone hover on its setpoint; absent: the firmware's default);
 ``tracking_scale`` (>= 1) how much larger the real flights' cross-track error was than
-their replays' (``tracking``), flown by the scenario set.
+their replays' (``tracking``), flown by the scenario set; ``max_speed`` (m/s, in (0, 50])
+the fastest the fit's flights flew, the speed up to which the model has been seen against
+real flights (``VehicleParams.calibrated_speed``: a trajectory's summary says how far past
+it the trajectory goes).
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -78,6 +81,7 @@ class VehicleFile:
     estimate_error_time: float | None = None
     mellinger_mass_thrust: float | None = None
     tracking_scale: float | None = None
+    max_speed: float | None = None
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
@@ -134,8 +138,9 @@ class VehicleFile:
     ) -> VehicleParams:
         """The VehicleParams of this drone on a battery at ``battery`` V (default
         ``default_battery``): ``body``'s rigid body with this mass and any refined
-        parameters (``body``), ``motor_cubic`` this thrust curve, and the full-duty rotor
-        speed that gives the curve's thrust at the battery's voltage."""
+        parameters (``body``), ``motor_cubic`` this thrust curve, the full-duty rotor
+        speed that gives the curve's thrust at the battery's voltage, and ``max_speed`` as
+        its ``calibrated_speed``."""
         vb = self.default_battery if battery is None else float(battery)
         full = float(self.thrust(vb))
         if not full > 0:
@@ -145,6 +150,7 @@ class VehicleFile:
             battery=vb,
             freewheel_drop=self.freewheel_drop or 0.0,
             rotor_speed_max=float(np.sqrt(full / body.k_thrust)),
+            calibrated_speed=self.max_speed,
             name=name or "calibrated",
         )
 
@@ -334,6 +340,7 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
     )
     _checked(doc, "estimate_error_time", kw, check_estimate_error_time, source)
     _checked(doc, "tracking_scale", kw, check_tracking_scale, source)
+    _scalar(doc, "max_speed", kw, lambda x: 0 < x <= 50, "a speed in (0, 50] m/s", source)
     return VehicleFile(**kw)
 
 

@@ -158,6 +158,7 @@ def test_a_weak_drone_is_refused_with_the_reason():
         ({"mellinger_mass_thrust": -5.0}, "mellinger_mass_thrust must be a positive number"),
         ({"rotor_height": 0.05}, r"rotor_height must be a height in \[-arm, arm\]"),
         ({"rotor_height": float("nan")}, "rotor_height must be"),
+        ({"calibrated_speed": -1.0}, "calibrated_speed must be a positive speed"),
     ],
 )
 def test_bad_vehicle_values_are_named(change, words):

@@ -200,6 +200,8 @@ def test_the_shared_flights_give_a_short_motor_lag_and_more_drag_that_carry_over
     assert 0 < doc["rotor_height_std"] < 0.003
     assert held["moment_mean"] <= held["no_moment_mean"] / 2
     veh = read_vehicle(out)
+    assert veh.max_speed == pytest.approx(1.92, abs=0.05)  # the fastest training flight
+    assert veh.params(3.9).calibrated_speed == veh.max_speed
     assert veh.body().motor_time_constant == pytest.approx(doc["motor_time_constant"])
     assert veh.body().rotor_drag[0] == pytest.approx(
         doc["rotor_drag_scale"] * CRAZYFLIE.rotor_drag[0]

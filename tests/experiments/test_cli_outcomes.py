@@ -180,6 +180,7 @@ WEAK_VEHICLE = {"mass": 0.027, "thrust_cubic": [0.02155, 0.02214, -0.00909, 0.00
         ({**WEAK_VEHICLE, "mas": 0.03}, "unknown key 'mas'"),
         ({**WEAK_VEHICLE, "mass": -0.03}, "mass: expected a number > 0 kg"),
         ({**WEAK_VEHICLE, "thrust_cubic": [0.1, -0.05, 0.0, 0.0]}, "the thrust falls with duty"),
+        ({**WEAK_VEHICLE, "max_speed": 0.0}, "max_speed: expected a speed in (0, 50] m/s"),
     ],
 )
 def test_a_bad_vehicle_file_exits_2_naming_the_key(cmd, doc, words, tmp_path, capsys):
@@ -226,3 +227,30 @@ def test_fly_and_certify_with_a_calibrated_vehicle(tmp_path, capsys):
     assert doc["battery"] == 3.9 and doc["spreads_from_vehicle"] == ["thrust_error"]
     thrusts = {r["scenario"] for r in doc["rows"] if "thrust" in r["scenario"]}
     assert any("thrust +4.0%" in s for s in thrusts), thrusts
+
+
+def test_a_trajectory_faster_than_the_calibration_flew_says_so(tmp_path, capsys):
+    """A calibrated vehicle's ``max_speed`` (the fastest its flights flew) travels into the
+    trajectory's summary: the peak speed over it, and the text says the model is
+    extrapolated past it (the shared flights reach 1.92 m/s; lab_maze_1's trajectory peaks
+    at 3.7 m/s). Without the key nothing is said."""
+    doc = {**WEAK_VEHICLE, "battery_range": [3.04, 3.9], "max_speed": 1.5}
+    (tmp_path / "cal.json").write_text(json.dumps(doc))
+    args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
+    args += ["--trackable-by", "report", "--vehicle", str(tmp_path / "cal.json")]
+    args += ["--battery", "3.9", "--csv", str(tmp_path / "t.csv")]
+    assert main([*args, "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["calibrated_speed"] == 1.5
+    assert s["peak_over_calibrated_speed"] == pytest.approx(s["peak_speed"] / 1.5, rel=1e-12)
+    assert s["peak_over_calibrated_speed"] > 1.0
+    assert main(args) == 0
+    assert "the vehicle's calibration flights flew (1.50 m/s)" in capsys.readouterr().out
+    from quadlab.control.calibration import vehicle_params
+    from quadlab.control.vehicle import CRAZYFLIE
+    from quadlab.experiments.pipeline import _calibrated_speed
+
+    del doc["max_speed"]
+    (tmp_path / "cal.json").write_text(json.dumps(doc))
+    assert vehicle_params(tmp_path / "cal.json", 3.9)[0].calibrated_speed is None
+    assert _calibrated_speed(CRAZYFLIE) == {} and _calibrated_speed(None) == {}
