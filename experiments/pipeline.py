@@ -118,9 +118,7 @@ class TrajectoryResult:
         vehicle's trajectory ``peak_over_calibrated_speed``, its peak speed over the fastest
         the calibration's flights flew: above 1 the drone's model is extrapolated)."""
         limits = check_limits(self.trajectory, self.limits).as_dict()
-        cs = self.options.get("calibrated_speed")
-        if cs:
-            limits["peak_over_calibrated_speed"] = limits["peak_speed"] / cs
+        limits.update(speed_envelope(limits["peak_speed"], self.options.get("calibrated_speed")))
         if self.kind != "constant-velocity":  # a polyline's corners would need stops
             bound = phase_plane_bound(self.trajectory, self.limits.thrust_accel)
             limits.update(
@@ -233,6 +231,19 @@ def _calibrated_speed(vehicle: VehicleParams | None) -> dict:
     calibration's flights flew (``VehicleParams.calibrated_speed``); empty otherwise."""
     cs = None if vehicle is None else vehicle.calibrated_speed
     return {} if cs is None else {"calibrated_speed": cs}
+
+
+def speed_envelope(peak_speed: float, calibrated_speed: float | None) -> dict:
+    """``calibrated_speed`` and ``peak_over_calibrated_speed``: a trajectory's peak speed
+    (m/s) over the fastest a calibrated vehicle's flights flew
+    (``VehicleParams.calibrated_speed``; above 1 the drone's model is extrapolated); empty
+    for a vehicle without one (None)."""
+    if calibrated_speed is None:
+        return {}
+    return {
+        "calibrated_speed": calibrated_speed,
+        "peak_over_calibrated_speed": peak_speed / calibrated_speed,
+    }
 
 
 def optimized_margins(

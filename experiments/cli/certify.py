@@ -10,6 +10,7 @@ from quadlab.experiments.cli.plan import (
     add_planner_options,
     add_relative_option,
     add_trajectory_options,
+    extrapolated,
     read_trajectory_file,
     trajectory_from_args,
     vehicle_from_args,
@@ -85,6 +86,13 @@ def _certify(args: argparse.Namespace) -> int:
         "battery": None if vehicle is None else vehicle.battery,
         "spreads_from_vehicle": sorted(spreads) if not args.scenarios else [],
     }
+    if vehicle is not None and vehicle.calibrated_speed is not None:
+        import numpy as np
+        from quadlab.experiments.pipeline import speed_envelope
+        from quadlab.trajopt.limits import dense_times
+
+        peak = float(np.linalg.norm(traj.evaluate(dense_times(traj), 1)[:, :3], axis=1).max())
+        doc.update(speed_envelope(peak, vehicle.calibrated_speed))
     if args.json:
         print(strict_json(doc))
     else:
@@ -101,6 +109,8 @@ def _certify(args: argparse.Namespace) -> int:
             f"{args.margin:g} m; worst: {w['scenario']} ({w['status']}, "
             f"{w['min_clearance']:.3f} m" + ("" if w["inside_room"] else ", left the room") + ")"
         )
+        if extrapolated(doc):
+            print(extrapolated(doc))
     return 0 if doc["flight_ready"] else 1
 
 

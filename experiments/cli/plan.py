@@ -129,6 +129,18 @@ def vehicle_from_args(args: argparse.Namespace):
     return vehicle_params(path, battery)
 
 
+def extrapolated(summary: dict) -> str:
+    """The words for a trajectory faster than its calibrated vehicle's flights flew
+    (``pipeline.speed_envelope``'s figures in ``summary``), or "" when it is not."""
+    ratio = summary.get("peak_over_calibrated_speed")
+    if ratio is None or ratio <= 1.0:
+        return ""
+    return (
+        f"peak speed {ratio:.1f}x the fastest the vehicle's calibration flights flew "
+        f"({summary['calibrated_speed']:.2f} m/s): the drone's model is extrapolated there"
+    )
+
+
 def add_relative_option(p: argparse.ArgumentParser) -> None:
     """``--relative``: a --trajectory file flown from where the vehicle is."""
     p.add_argument(

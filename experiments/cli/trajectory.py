@@ -7,6 +7,7 @@ import argparse
 from quadlab.experiments.cli.plan import (
     add_planner_options,
     add_trajectory_options,
+    extrapolated,
     trajectory_from_args,
 )
 from quadlab.experiments.results import strict_json
@@ -89,13 +90,7 @@ def _trajectory(args: argparse.Namespace) -> int:
                 if "duration_over_bound" in s
                 else ""
             )
-            + (
-                f"; peak speed {s['peak_over_calibrated_speed']:.1f}x the fastest the "
-                f"vehicle's calibration flights flew ({s['calibrated_speed']:.2f} m/s): its "
-                "model is extrapolated there"
-                if s.get("peak_over_calibrated_speed", 0.0) > 1.0
-                else ""
-            )
+            + (f"; {extrapolated(s)}" if extrapolated(s) else "")
             + f" -> {args.csv}"
             + ("" if s["keeps_margin"] else " (written to look at; not safe to fly: exit 1)")
             + (

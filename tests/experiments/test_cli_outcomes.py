@@ -233,7 +233,8 @@ def test_a_trajectory_faster_than_the_calibration_flew_says_so(tmp_path, capsys)
     """A calibrated vehicle's ``max_speed`` (the fastest its flights flew) travels into the
     trajectory's summary: the peak speed over it, and the text says the model is
     extrapolated past it (the shared flights reach 1.92 m/s; lab_maze_1's trajectory peaks
-    at 3.7 m/s). Without the key nothing is said."""
+    at 3.7 m/s); certify says it of a trajectory file judged for the drone. Without the key
+    the vehicle has no such range."""
     doc = {**WEAK_VEHICLE, "battery_range": [3.04, 3.9], "max_speed": 1.5}
     (tmp_path / "cal.json").write_text(json.dumps(doc))
     args = ["trajectory", "lab_maze_1", "--kind", "min-snap", "--optimize-time"]
@@ -246,6 +247,14 @@ def test_a_trajectory_faster_than_the_calibration_flew_says_so(tmp_path, capsys)
     assert s["peak_over_calibrated_speed"] > 1.0
     assert main(args) == 0
     assert "the vehicle's calibration flights flew (1.50 m/s)" in capsys.readouterr().out
+    # certify says the same of a trajectory file judged for that drone
+    cert = ["certify", "lab_maze_1", "--trajectory", str(tmp_path / "t.csv")]
+    cert += ["--vehicle", str(tmp_path / "cal.json"), "--battery", "3.9"]
+    assert main([*cert, "--json"]) == 0
+    c = json.loads(capsys.readouterr().out)
+    assert c["peak_over_calibrated_speed"] == pytest.approx(s["peak_over_calibrated_speed"], 1e-3)
+    assert main(cert) == 0
+    assert "the drone's model is extrapolated there" in capsys.readouterr().out
     from quadlab.control.calibration import vehicle_params
     from quadlab.control.vehicle import CRAZYFLIE
     from quadlab.experiments.pipeline import _calibrated_speed
