@@ -87,11 +87,10 @@ def _certify(args: argparse.Namespace) -> int:
         "spreads_from_vehicle": sorted(spreads) if not args.scenarios else [],
     }
     if vehicle is not None and vehicle.calibrated_speed is not None:
-        import numpy as np
         from quadlab.experiments.pipeline import speed_envelope
-        from quadlab.trajopt.limits import dense_times
+        from quadlab.trajopt.limits import dense_times, flatness_profile
 
-        peak = float(np.linalg.norm(traj.evaluate(dense_times(traj), 1)[:, :3], axis=1).max())
+        peak = float(flatness_profile(traj, dense_times(traj))["speed"].max())  # the summary's
         doc.update(speed_envelope(peak, vehicle.calibrated_speed))
     if args.json:
         print(strict_json(doc))
@@ -109,8 +108,9 @@ def _certify(args: argparse.Namespace) -> int:
             f"{args.margin:g} m; worst: {w['scenario']} ({w['status']}, "
             f"{w['min_clearance']:.3f} m" + ("" if w["inside_room"] else ", left the room") + ")"
         )
-        if extrapolated(doc):
-            print(extrapolated(doc))
+        words = extrapolated(doc)
+        if words:
+            print(words)
     return 0 if doc["flight_ready"] else 1
 
 

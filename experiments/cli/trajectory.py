@@ -90,7 +90,7 @@ def _trajectory(args: argparse.Namespace) -> int:
                 if "duration_over_bound" in s
                 else ""
             )
-            + (f"; {extrapolated(s)}" if extrapolated(s) else "")
+            + (f"; {words}" if (words := extrapolated(s)) else "")
             + f" -> {args.csv}"
             + ("" if s["keeps_margin"] else " (written to look at; not safe to fly: exit 1)")
             + (
