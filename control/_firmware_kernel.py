@@ -294,7 +294,7 @@ def fly_ticks(
 def replay_ticks(
     states, thrusts, sp, new, null, yaw, vbat, err, first_tick, p, dt, vmax,
     h, st, sensors, setpoint, sp32, control, control32, motors, every_tick,
-    cubic, freewheel, rotor_max, last,
+    cubic, freewheel, rotor_max, gain, last,
 ):  # fmt: skip
     """A logged flight replayed (``control.replay``): tick k streams the position setpoint
     ``sp[k]`` (n, 3) m with ``yaw`` (rad) where ``new[k]`` (and on the first tick after a
@@ -305,8 +305,9 @@ def replay_ticks(
     ``cubic`` (c0..c3, N in motor volts) and freewheel drop ``freewheel`` (V;
     ``battery_compensation.motor_stage``); ``rotor_max`` > 0 (N per motor) caps the duty
     where the firmware's own drone reaches its rotors' full speed
-    (``battery_compensation.full_speed``), 0 at full duty. One RK4 step of dt (s) on the
-    plant vector ``p`` follows. ``states`` (n, 17) and ``thrusts`` (n, 4) fill in place;
+    (``battery_compensation.full_speed``), 0 at full duty; motor i then makes ``gain[i]``
+    times that (the flight's motor trim, ``replay.motor_trim``: its speed, so its thrust
+    and its drag torque). One RK4 step of dt (s) on the plant vector ``p`` follows. ``states`` (n, 17) and ``thrusts`` (n, 4) fill in place;
     ``last`` (4,) carries the controller's last commands.
 
     Returns (the samples done, whether it diverged): (n, False), or (the sample after the
@@ -331,6 +332,8 @@ def replay_ticks(
             controller_step(h, control, control32, motors, tick, last)
             full = bc.full_speed(rotor_max, vbat[k])[1] if rotor_max > 0.0 else 1.0
             _motor_stage(last, vbat[k], cubic, freewheel, full, 0.0, f)
+            for i in range(4):
+                f[i] *= gain[i]
         thrusts[k] = f
         s, code = K.plant_step(states[k], f, p, wind, dt, 1, vmax)
         states[k + 1] = s

@@ -11,7 +11,8 @@ from streamed setpoints to the high-level commander), the controller gets the nu
 setpoint over that span, as the real one did, and the next logged setpoint after it. The
 plant starts from the logged position, velocity, attitude and body rates, its rotors at the
 speeds the logged duty gives (``_start_rotor_speeds``), and is never reset to or blended
-with the log. With a calibrated vehicle (``calibration.VehicleFile``) the firmware's
+with the log. Optionally (``trim``) its motors make the flight's motor trim
+(``flightlogs.trim``). With a calibrated vehicle (``calibration.VehicleFile``) the firmware's
 commands become this drone's thrust through the firmware's motor stage (battery
 compensation, then the cap at full duty) at the logged battery voltage
 (``VehicleFile.rotor_thrust``); without one, through the same stage and the firmware's own
@@ -36,6 +37,7 @@ from quadlab.control.cross_track import cross_track
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
 from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.flightlogs.trim import motor_trim
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 
 FIRMWARE_MASS = 0.029
@@ -91,10 +93,13 @@ def _null_ticks(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def _start_rotor_speeds(rec: FlightRecord, k: int, vehicle: Any, body: VehicleParams) -> np.ndarray:
+def _start_rotor_speeds(
+    rec: FlightRecord, k: int, vehicle: Any, body: VehicleParams, gain: np.ndarray
+) -> np.ndarray:
     """(4,) rad/s the plant's rotors start at, in quadlab's rotor order: the speeds that
     give the thrust the logged duty and battery make at sample ``k`` (through the drone's
-    curve: a vehicle file's, else the firmware's own), so the motors start where the real
+    curve: a vehicle file's, else the firmware's own; times the motor trim ``gain`` (4,)),
+    so the motors start where the real
     ones were (the airborne phase begins in the climb, at 85-95 % duty); the hover speed
     where the log has no duty there."""
     duty = None if rec.duty is None else rec.duty[k]
@@ -104,9 +109,17 @@ def _start_rotor_speeds(rec: FlightRecord, k: int, vehicle: Any, body: VehiclePa
     d = np.asarray(duty, dtype=float)[list(ROTOR_MOTORS)]
     v = vb * d / 65535.0 if vehicle is None else vehicle.motor_volts(d, vb)
     cubic = FIRMWARE_CUBIC if vehicle is None else vehicle.thrust_cubic
-    thrust = np.maximum(np.polynomial.polynomial.polyval(v, cubic), 0.0)
+    thrust = np.maximum(np.polynomial.polynomial.polyval(v, cubic), 0.0) * gain
     w = np.sqrt(thrust / body.k_thrust)
     return np.clip(w, body.rotor_speed_min, body.rotor_speed_max)
+
+
+def _trim(rec: FlightRecord, vehicle: Any) -> np.ndarray:
+    """(4,) the flight's motor trim (``flightlogs.trim.motor_trim``, through the drone's
+    curve) in quadlab's rotor order; ones where the log cannot say."""
+    curve = None if vehicle is None else lambda d, vb: vehicle.thrust(vehicle.motor_volts(d, vb))
+    k = motor_trim(rec, curve)
+    return np.ones(4) if k is None else k[list(ROTOR_MOTORS)]
 
 
 def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
@@ -153,6 +166,7 @@ def replay(
     estimate_error: bool = False,
     plant: VehicleParams = CRAZYFLIE,
     warm_up: bool = True,
+    trim: bool = False,
     duration: float | None = None,
 ) -> ReplayResult:
     """Replay ``rec`` (see the module's docstring).
@@ -168,6 +182,11 @@ def replay(
             vehicle file's refined ones replace its.
         warm_up: first run the controller over the logged take-off (``_warm_up``), so its
             integrators start the window as the real one's did.
+        trim: the plant's motors make the flight's motor trim read off its take-off
+            (``flightlogs.trim.motor_trim``) times the curve's thrust, so they reach full
+            duty where the real ones did; False (the default): four motors as the curve
+            says. Opt-in: on the shared flights it makes the replays that reach full duty
+            worse (README), the curve being 2-3 % short there.
         duration: s, replay only this much of the airborne phase (default all of it).
 
     Raises:
@@ -199,7 +218,8 @@ def replay(
     s[6:10] = q / np.linalg.norm(q)
     if rec.angular_velocity is not None and np.all(np.isfinite(rec.angular_velocity[k0])):
         s[10:13] = rec.angular_velocity[k0]
-    s[13:17] = _start_rotor_speeds(rec, k0, vehicle, body)
+    gain = _trim(rec, vehicle) if trim else np.ones(4)
+    s[13:17] = _start_rotor_speeds(rec, k0, vehicle, body, gain)
     qx, qy, qz, qw = s[6:10]
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     sp = _hold(rec.t, rec.setpoint_position, t)
@@ -220,7 +240,7 @@ def replay(
         states, thrusts, sp, np.array(_changes(sp)), _null_ticks(rec, t), yaw,
         np.asarray(vb, dtype=float), err,
         k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, freewheel, rotor_max,
-        fc.last_output,
+        gain, fc.last_output,
     )  # fmt: skip
     thrusts[done - 1] = thrusts[max(done - 2, 0)]
     res = ReplayResult(

@@ -39,6 +39,28 @@ MAX_TRACKING_SCALE = 5.0
 """Largest tracking scale accepted anywhere: a model five times too good is no model."""
 
 
+MAX_MOTOR_TRIM = 0.5
+"""The largest weakest-motor shortfall accepted (a fraction of the four's mean)."""
+
+
+def check_motor_trim(trim: object, where: str) -> None:
+    """ControlError naming ``where`` unless ``trim`` is a number in [0, MAX_MOTOR_TRIM)
+    (``ScenarioSpec.motor_trim``, the vehicle file's)."""
+    ok = isinstance(trim, (int, float)) and not isinstance(trim, bool)
+    if not (ok and np.isfinite(trim) and 0.0 <= trim < MAX_MOTOR_TRIM):
+        raise ControlError(f"{where}: expected a fraction in [0, {MAX_MOTOR_TRIM:g}), got {trim!r}")
+
+
+def trim_scales(trim: float) -> tuple[float, float, float, float]:
+    """The four rotors' thrust, as multiples of the curve's, of a drone whose weakest motor
+    makes ``trim`` (a fraction) less than the four's mean: rotor 1 (front left, the
+    firmware's M4, the NanoBench drone's weakest) 1 - trim, the other three 1 + trim / 3
+    (the four give the curve's total, as a flight's trim is measured:
+    ``flightlogs.trim``). Level, all four then make the weakest's thrust at its full duty:
+    the drone's ceiling is 1 - trim of the curve's."""
+    return (1.0 - trim, 1.0 + trim / 3.0, 1.0 + trim / 3.0, 1.0 + trim / 3.0)
+
+
 def check_tracking_scale(scale: object, where: str) -> None:
     """ControlError naming ``where`` unless ``scale`` is a number in [1, MAX_TRACKING_SCALE]
     (``ScenarioSpec.tracking_scale``, the vehicle file's)."""
@@ -74,6 +96,7 @@ class Scenario:
     position_noise: float = 0.0
     estimate_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     estimate_error_time: float = 0.5
+    motor_trim: float = 0.0
     seed: int = 0
 
     @property
@@ -90,6 +113,8 @@ class Scenario:
             parts.append(f"thrust {self.thrust_error:+.1%}")
         if self.motor_time_constant != CRAZYFLIE.motor_time_constant:
             parts.append(f"motor {self.motor_time_constant * 1e3:.0f} ms")
+        if self.motor_trim:
+            parts.append(f"rotor 1 {-self.motor_trim:+.1%}")
         if self.gust_std or self.position_noise:
             parts.append(f"gusts {self.gust_std:g} m/s, noise {self.position_noise * 1e3:g} mm")
         if any(self.estimate_error):
@@ -104,7 +129,7 @@ class Scenario:
         true = model.with_changes(motor_time_constant=self.motor_time_constant)
         dist = Disturbances(
             mass_error=self.mass_error,
-            thrust_scale=(1.0 + self.thrust_error,) * 4,
+            thrust_scale=tuple((1.0 + self.thrust_error) * k for k in trim_scales(self.motor_trim)),
             gust_std=self.gust_std,
             position_noise=self.position_noise,
             estimate_error=self.estimate_error,
@@ -172,6 +197,13 @@ class ScenarioSpec:
         mass_error, thrust_error: fractional ranges +-, of the believed vehicle's.
         motor_time_constant: (low, high) of the true motor lag, s.
         gust_std: m/s; position_noise: m (in the drawn scenarios).
+        motor_trim: the weakest motor's shortfall, a fraction in [0, 0.5) (``trim_scales``):
+            flown alone once per setup and drawn in [0, it] on the setups whose attitude
+            loop is the firmware's (onboard and offboard), whose integrators take up the
+            torque a trim makes, as the real drone's did; not on the direct loop, whose
+            attitude law (the report's) has no integral and would hold a trim as a
+            steady tilt the drone does not have. None by default, a calibrated vehicle's
+            its flights' largest (``calibration.trim``).
         estimate_error: (3,) m per axis, and estimate_error_time, s: the on-board estimate's
             slowly varying error (``Disturbances.estimate_error``), flown alone once per
             setup and in every drawn scenario; none by default, a calibrated vehicle's
@@ -195,6 +227,7 @@ class ScenarioSpec:
     estimate_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     estimate_error_time: float = 0.5
     tracking_scale: float = 1.0
+    motor_trim: float = 0.0
     samples: int = 4
     seed: int = 0
 
@@ -219,6 +252,7 @@ class ScenarioSpec:
         check_estimate_error(self.estimate_error, "scenarios.estimate_error")
         check_estimate_error_time(self.estimate_error_time, "scenarios.estimate_error_time")
         check_tracking_scale(self.tracking_scale, "scenarios.tracking_scale")
+        check_motor_trim(self.motor_trim, "scenarios.motor_trim")
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready fields (``from_dict`` reads them back)."""
@@ -281,6 +315,8 @@ class ScenarioSpec:
                         "estimate_error_time": self.estimate_error_time,
                     }
                 )
+            if self.motor_trim and not direct:
+                ends.append({"motor_trim": self.motor_trim})
             if direct:
                 ends.append({"rate": min(self.rates)})
             if offboard:
@@ -300,6 +336,9 @@ class ScenarioSpec:
                         position_noise=self.position_noise,
                         estimate_error=self.estimate_error,
                         estimate_error_time=self.estimate_error_time,
+                        motor_trim=float(rng.uniform(0.0, self.motor_trim))
+                        if self.motor_trim and not direct
+                        else 0.0,  # (no draw: the set's stream stays as it was)
                         seed=self.seed * 1000 + k,
                     )
                 )

@@ -20,7 +20,8 @@ that makes this drone hover on its setpoint; absent: the firmware's default);
 their replays' (``tracking``), flown by the scenario set; ``max_speed`` (m/s, in (0, 50])
 the fastest the fit's flights flew, the speed up to which the model has been seen against
 real flights (``VehicleParams.calibrated_speed``: a trajectory's summary says how far past
-it the trajectory goes).
+it the trajectory goes); ``motor_trim`` (a fraction in [0, 0.5)) the largest shortfall of
+the weakest motor the fit's flights took off with (``trim``), flown by the scenario set.
 A key outside these (a typo) or an impossible value is refused naming the key.
 """
 
@@ -41,7 +42,7 @@ from quadlab.control.battery_compensation import (
 )
 from quadlab.control.disturbances import check_estimate_error, check_estimate_error_time
 from quadlab.control.errors import ControlError
-from quadlab.control.scenarios import check_tracking_scale
+from quadlab.control.scenarios import check_motor_trim, check_tracking_scale
 from quadlab.control.vehicle import CRAZYFLIE, MAX_FREEWHEEL, VehicleParams, load_vehicle
 
 FORMAT = "quadlab-vehicle-1"
@@ -82,6 +83,7 @@ class VehicleFile:
     mellinger_mass_thrust: float | None = None
     tracking_scale: float | None = None
     max_speed: float | None = None
+    motor_trim: float | None = None
     format: str = FORMAT
 
     def thrust(self, v: np.ndarray) -> np.ndarray:
@@ -164,8 +166,9 @@ class VehicleFile:
         its range, the fit +- twice its standard deviation (at least 5 ms either side);
         the on-board estimate's error fitted on the flights (``estimator``) is flown as
         ``estimate_error``, and the real flights' tracking
-        error against their replays' (``tracking``) as ``tracking_scale``. Empty without
-        any of these."""
+        error against their replays' (``tracking``) as ``tracking_scale``, and the
+        largest motor trim the flights took off with (``trim``) as ``motor_trim``. Empty
+        without any of these."""
         out: dict[str, Any] = {}
         if self.thrust_spread is not None:
             out["thrust_error"] = 2.0 * self.thrust_spread
@@ -179,6 +182,8 @@ class VehicleFile:
                 out["estimate_error_time"] = self.estimate_error_time
         if self.tracking_scale is not None:
             out["tracking_scale"] = self.tracking_scale
+        if self.motor_trim is not None:
+            out["motor_trim"] = self.motor_trim
         return out
 
     def as_dict(self) -> dict[str, Any]:
@@ -341,6 +346,7 @@ def vehicle_from_dict(doc: Any, source: str = "<vehicle>") -> VehicleFile:
     _checked(doc, "estimate_error_time", kw, check_estimate_error_time, source)
     _checked(doc, "tracking_scale", kw, check_tracking_scale, source)
     _scalar(doc, "max_speed", kw, lambda x: 0 < x <= 50, "a speed in (0, 50] m/s", source)
+    _checked(doc, "motor_trim", kw, check_motor_trim, source)
     return VehicleFile(**kw)
 
 

@@ -78,6 +78,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     from quadlab.control.calibration import fit_thrust, to_vehicle_file
     from quadlab.control.calibration.estimator import with_estimate_error
     from quadlab.control.calibration.thrust import NANOBENCH_MASS
+    from quadlab.control.calibration.trim import with_motor_trim
     from quadlab.control.errors import FlightLogError
     from quadlab.control.flightlogs import read_usable
 
@@ -90,7 +91,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     fit = fit_thrust(
         train, NANOBENCH_MASS if args.mass is None else args.mass, freewheel=args.freewheel
     )
-    veh = with_estimate_error(to_vehicle_file(fit, test), train)
+    veh = with_motor_trim(with_estimate_error(to_vehicle_file(fit, test), train), train)
     body = None
     if not args.no_body:
         from quadlab.control.calibration.body import fit_body
@@ -155,6 +156,12 @@ def _calibrate(args: argparse.Namespace) -> int:
             print(
                 f"on-board estimate against motion capture: {cm} cm (x / y / z), correlated "
                 f"over {veh.estimate_error_time:.2f} s: flown by the scenario set"
+            )
+        if veh.motor_trim is not None:
+            print(
+                f"motor trim: the weakest motor made {veh.motor_trim:.1%} less than the "
+                "four's mean on the worst training flight's take-off (the drone's ceiling as "
+                "much below the curve's): flown by the scenario set"
             )
         if body is not None:
             held = body["held_out"]

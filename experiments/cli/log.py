@@ -21,9 +21,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _log(args: argparse.Namespace) -> int:
     from quadlab.control.flightlogs import read_log
+    from quadlab.control.flightlogs.trim import duty_balance
 
     rec = read_log(args.log)
-    doc = rec.summary()
+    bal = duty_balance(rec)
+    doc = {**rec.summary(), "duty_balance": None if bal is None else bal.tolist()}
     if args.json:
         print(strict_json(doc))
         return 0
@@ -38,6 +40,12 @@ def _log(args: argparse.Namespace) -> int:
         print(
             f"  null      {a - t0:7.2f} - {b - t0:7.2f} s: the firmware's null setpoint in "
             "the air (motors off; replayed as such)"
+        )
+    if bal is not None:
+        each = ", ".join(f"M{i + 1} {k:.3f}" for i, k in enumerate(bal))
+        print(
+            f"  duty balance at the end of take-off (each motor's duty against the four's "
+            f"mean; above 1: a motor making less per duty): {each}"
         )
     for name, s in doc["signals"].items():
         print(f"  {name:32s} {s['rate_hz']:7.1f} Hz {s['samples']:7d} samples")

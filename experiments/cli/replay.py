@@ -40,6 +40,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "over the logged take-off, so its integrators start as the real one's did)",
     )
     p.add_argument(
+        "--trim",
+        action="store_true",
+        help="the plant's motors make the flight's motor trim (read off its take-off: "
+        "quadlab log shows it), so they reach full duty where the real ones did",
+    )
+    p.add_argument(
         "--csv",
         default=None,
         metavar="SIM.csv",
@@ -66,6 +72,7 @@ def _replay(args: argparse.Namespace) -> int:
         vehicle,
         estimate_error=args.estimate_error,
         warm_up=not args.no_warm_up,
+        trim=args.trim,
     )
     if args.csv:
         cols, rows = res.table()
@@ -78,6 +85,7 @@ def _replay(args: argparse.Namespace) -> int:
         "controller": res.controller,
         "vehicle": args.vehicle,
         "warm_up": not args.no_warm_up,
+        "trim": args.trim,
         **m,
         "replay_wall_time_s": res.wall_time,
     }

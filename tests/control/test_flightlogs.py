@@ -235,6 +235,7 @@ def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_o
         ({"thrust_cubic": [0.1, -0.05, 0.0, 0.0]}, "thrust_cubic: the thrust falls with duty"),
         ({"thrust_cubic": [0.1, 0.05]}, "thrust_cubic: expected a list of 4 numbers"),
         ({"battery_range": [3.9, 3.1]}, "battery_range: expected 0 < low <= high <= 5 V"),
+        ({"motor_trim": 0.6}, r"motor_trim: expected a fraction in \[0, 0.5\)"),
     ],
 )
 def test_a_bad_vehicle_file_is_named(change, words, tmp_path):

@@ -1,0 +1,157 @@
+"""A flight's motor trim (``flightlogs.trim``), the worst one a calibration saw
+(``calibration.trim``) and the scenario set's trim factor (``scenarios.trim_scales``).
+
+Data: NanoBench (Ullah and Baca, arXiv 2603.09908, 2026; BSD 3-Clause), read from
+../shared/flight-logs (skipped when absent; its licence stays there)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from quadlab.control.errors import ControlError, FlightLogError
+from quadlab.control.flightlogs import read_log
+from quadlab.control.flightlogs.record import Phase
+from quadlab.control.flightlogs.trim import duty_balance, motor_trim
+from quadlab.control.scenarios import ScenarioSpec, trim_scales
+from quadlab.control.vehicle import CRAZYFLIE
+from quadlab.experiments.cli import main
+
+RAMP = "nanobench/B6_linear_ramp_rep2.csv.gz"
+
+
+@pytest.fixture(scope="module")
+def split_records():
+    """(training, held-out) FlightRecords of the official split (skips without them)."""
+    from quadlab.control.flightlogs import read_usable
+    from quadlab.control.flightlogs.splits import split
+
+    folder = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
+    if not folder.is_dir():
+        pytest.skip(f"no NanoBench flights at {folder}")
+    train, test = split(folder)
+    return read_usable(train)[0], read_usable(test)[0]
+
+
+@pytest.fixture(scope="module")
+def calibrated(split_records):
+    """The thrust curve fitted on the split's training flights, as a vehicle file."""
+    from quadlab.control.calibration import fit_thrust, to_vehicle_file
+
+    return to_vehicle_file(fit_thrust(split_records[0]))
+
+
+def _curve(vfile):
+    return lambda duty, vbat: vfile.thrust(vfile.motor_volts(duty, vbat))
+
+
+def test_the_trim_is_the_take_offs_end_and_nothing_else(flight_log):
+    """Constant duties 1, 2, 3, 4 (x 10^4) over the take-off's last 0.3 s and anything
+    elsewhere: through a curve equal to the duty the trim is 2.5 / (1, 2, 3, 4) exactly
+    (1e-12) and the duty balance (1, 2, 3, 4) / 2.5."""
+    rec = read_log(flight_log(RAMP))
+    take = rec.phase("takeoff")
+    duty = np.full((len(rec.t), 4), 60000.0)
+    end = (rec.t > take.end - 0.3) & (rec.t <= take.end)
+    duty[end] = [10000.0, 20000.0, 30000.0, 40000.0]
+    rec = dataclasses.replace(rec, duty=duty)
+    k = motor_trim(rec, lambda d, vb: d)
+    np.testing.assert_allclose(k, 2.5 / np.array([1.0, 2.0, 3.0, 4.0]), rtol=1e-12)
+    np.testing.assert_allclose(duty_balance(rec), np.array([1.0, 2.0, 3.0, 4.0]) / 2.5, rtol=1e-12)
+    assert motor_trim(dataclasses.replace(rec, duty=None)) is None
+    assert motor_trim(dataclasses.replace(rec, phases=())) is None
+    with pytest.raises(FlightLogError, match="motor trim window 0"):
+        motor_trim(rec, window=0)
+
+
+def test_the_take_offs_trim_is_the_flights_and_caps_what_the_drone_made(split_records, calibrated):
+    """On the 35 shared flights, the trim read off the take-off gives the airborne phase's
+    within 2.1 % (median of each flight's largest motor difference; at most 6.2 %). Where a
+    motor sat at full duty (7 flights, 30 samples or more), the real drone's collective
+    thrust (motion capture) was 0.89-0.97 of four motors at full duty through the curve
+    and 0.98-1.03 of four times its weakest motor's: the trim caps it. Bounds: 3 % and 8 %;
+    [0.85, 0.98] and [0.96, 1.05]. The held-out ramp's weakest motor, M4, makes 0.858 of
+    the four's mean (+-0.01), and its duty is 1.123 of theirs."""
+    from quadlab.control.flightlogs.metrics import tilt_cosine, vertical_acceleration
+    from quadlab.control.vehicle import GRAVITY
+
+    curve = _curve(calibrated)
+    devs, plain, trimmed = [], [], []
+    for rec in split_records[0] + split_records[1]:
+        air = rec.phase("airborne")
+        k = motor_trim(rec, curve)
+        flown = dataclasses.replace(rec, phases=(Phase("takeoff", air.start + 1, air.end - 0.5),))
+        devs.append(np.abs(k - motor_trim(flown, curve, window=1e6)).max())
+        full = rec.window() & np.any(rec.duty >= 65500, axis=1)
+        if full.sum() >= 30:
+            real = calibrated.mass * (vertical_acceleration(rec) + GRAVITY) / tilt_cosine(rec)
+            ceiling = 4.0 * calibrated.thrust(rec.vbat)
+            plain.append(np.median(real[full] / ceiling[full]))
+            trimmed.append(np.median(real[full] / (ceiling[full] * k.min())))
+    assert len(devs) == 35 and np.median(devs) <= 0.03 and max(devs) <= 0.08
+    assert len(plain) >= 6
+    assert 0.85 <= min(plain) and max(plain) <= 0.98, plain
+    assert 0.96 <= min(trimmed) and max(trimmed) <= 1.05, trimmed
+    ramp = next(r for r in split_records[1] if "linear_ramp" in str(r.source))
+    k = motor_trim(ramp, curve)
+    assert int(np.argmin(k)) == 3 and k[3] == pytest.approx(0.858, abs=0.01)
+    assert duty_balance(ramp)[3] == pytest.approx(1.123, abs=0.01)
+
+
+def test_the_calibration_keeps_the_worst_trim_and_the_set_flies_it(split_records, calibrated):
+    """The training flights' worst weakest motor is 11.6 % short (+-1 %, B9's trefoil); the
+    vehicle file keeps it and the scenario set takes it (``scenario_spreads``)."""
+    from quadlab.control.calibration.trim import fit_motor_trim, with_motor_trim
+
+    fit = fit_motor_trim(split_records[0], calibrated)
+    assert len(fit.trims) == len(split_records[0])
+    assert fit.worst == pytest.approx(0.116, abs=0.01)
+    assert min(fit.trims[n][3] for n in fit.trims if n.startswith("B9_trefoil")) < 0.9
+    veh = with_motor_trim(calibrated, split_records[0])
+    assert veh.scenario_spreads()["motor_trim"] == fit.worst
+
+
+def test_the_scenario_set_flies_a_weak_motor_on_the_firmware_loops_only():
+    """``trim_scales`` keeps the four's total and caps level flight at 1 - trim; the set
+    flies the trim alone once per firmware setup, draws it in [0, trim] there, and leaves
+    the direct loop (no attitude integral) and the default set as they were."""
+    k = np.array(trim_scales(0.12))
+    assert k.sum() == pytest.approx(4.0, abs=1e-12) and k.min() == pytest.approx(0.88)
+    base = ScenarioSpec(setups=("report", "offboard:report"))
+    spec = ScenarioSpec(setups=("report", "offboard:report"), motor_trim=0.12)
+    trims = {(s.setup, s.motor_trim) for s in spec.scenarios()}
+    assert ("offboard:report", 0.12) in trims
+    assert all(t == 0.0 for setup, t in trims if setup == "report")
+    drawn = [s.motor_trim for s in spec.scenarios() if s.setup == "offboard:report"][-4:]
+    assert all(0.0 < t < 0.12 for t in drawn)
+    same = [s for s in spec.scenarios() if s.motor_trim == 0.0]
+    assert same == [s for s in base.scenarios() if s in same]
+    job = next(s for s in spec.scenarios() if s.motor_trim == 0.12).job(None, None, CRAZYFLIE)
+    np.testing.assert_allclose(job["disturbances"].thrust_scale, trim_scales(0.12))
+    with pytest.raises(ControlError, match=r"scenarios\.motor_trim"):
+        ScenarioSpec(motor_trim=0.5)
+
+
+def test_the_log_and_replay_commands_say_the_trim(
+    firmware, flight_log, calibrated, tmp_path, capsys
+):
+    """``quadlab log --json`` gives the duty balance; ``quadlab replay --trim`` flies the
+    trim and says so. On the ramp, whose weakest motor sat at full duty for 5 s while the
+    real drone climbed at 0.2 m/s^2, the trimmed replay cannot climb (the curve is 2-3 %
+    short at full duty on a 3.2 V battery) and ends more than twice as far off: the trim
+    is opt-in (the split's training curve; the default drone never reaches full duty
+    there, so the trim changes nothing for it)."""
+    log = str(flight_log(RAMP))
+    calibrated.write(tmp_path / "v.json")
+    assert main(["log", log, "--json"]) == 0
+    bal = json.loads(capsys.readouterr().out)["duty_balance"]
+    assert bal[3] == pytest.approx(1.123, abs=0.01)
+    figures = {}
+    for extra in ([], ["--trim"]):
+        assert main(["replay", log, "--vehicle", str(tmp_path / "v.json"), "--json", *extra]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        figures[doc["trim"]] = doc["position_rmse_m"]
+    assert figures[True] >= 2.0 * figures[False]
