@@ -16,7 +16,7 @@ from quadlab.control.errors import ControlError, FlightLogError
 from quadlab.control.flightlogs import read_log
 from quadlab.control.flightlogs.record import Phase
 from quadlab.control.flightlogs.trim import duty_balance, motor_trim
-from quadlab.control.scenarios import ScenarioSpec, trim_scales
+from quadlab.control.scenarios import Scenario, ScenarioSpec, trim_scales
 from quadlab.control.vehicle import CRAZYFLIE
 from quadlab.experiments.cli import main
 
@@ -155,3 +155,27 @@ def test_the_log_and_replay_commands_say_the_trim(
         doc = json.loads(capsys.readouterr().out)
         figures[doc["trim"]] = doc["position_rmse_m"]
     assert figures[True] >= 2.0 * figures[False]
+
+
+def test_the_firmware_loops_fly_a_weak_motor_within_a_centimetre_of_the_nominal(firmware):
+    """Lab leg at 1 m/s, the firmware's loops with the NanoBench drone's worst trim (11.6 %):
+    every scenario keeps 0.25 m and reaches the goal, and the weak motor costs onboard
+    Mellinger 2.3 mm of clearance and the offboard report controller 4.6 mm against their
+    nominal flights (the attitude integrators take up its torque). Bound: 1 cm."""
+    from quadlab.control.scenarios import certify
+    from quadlab.experiments.pipeline import make_trajectory
+    from quadlab.maps import load_world
+
+    w = load_world("lab_maze_1")
+    traj = make_trajectory(w, "constant-velocity", speed=1.0).trajectory
+    spec = ScenarioSpec(
+        setups=("onboard:mellinger", "offboard:report"), samples=0, motor_trim=0.116
+    )
+    cert = certify(traj, w, spec)
+    assert cert.flight_ready
+    for setup in spec.setups:
+        mine = [r for r in cert.results if r.scenario.setup == setup]
+        nominal = next(r for r in mine if r.scenario == Scenario(setup, rate=max(spec.rates)))
+        weak = next(r for r in mine if r.scenario.motor_trim == 0.116)
+        assert weak.reached_goal and weak.keeps(0.25)
+        assert abs(weak.min_clearance - nominal.min_clearance) <= 0.01
