@@ -117,8 +117,7 @@ def _start_rotor_speeds(
 def _trim(rec: FlightRecord, vehicle: Any) -> np.ndarray:
     """(4,) the flight's motor trim (``flightlogs.trim.motor_trim``, through the drone's
     curve) in quadlab's rotor order; ones where the log cannot say."""
-    curve = None if vehicle is None else lambda d, vb: vehicle.thrust(vehicle.motor_volts(d, vb))
-    k = motor_trim(rec, curve)
+    k = motor_trim(rec, None if vehicle is None else vehicle.duty_thrust)
     return np.ones(4) if k is None else k[list(ROTOR_MOTORS)]
 
 

@@ -9,6 +9,8 @@
 * ``no_firmware``: cffirmware made to fail to import, as on a machine without it.
 * ``flight_log``: a function ``name -> Path`` of a recorded flight in ../shared/flight-logs,
   skipping the test when it is absent.
+* ``split_records``: (training, held-out) FlightRecords of NanoBench's official split;
+  ``calibrated``: the thrust curve fitted on its training side, as a vehicle file.
 * ``firmware``: the Crazyflie firmware bindings (cffirmware); skipped only where
   ../shared has no firmware folder to install them from (there, a missing or broken
   install fails the test instead of hiding behind a skip).
@@ -133,3 +135,25 @@ def flight_log() -> Callable[[str], Path]:
         return p
 
     return get
+
+
+@pytest.fixture(scope="session")
+def split_records():
+    """(training, held-out) FlightRecords of NanoBench's official split
+    (``flightlogs.splits.split``), read once per worker; skips without the shared logs."""
+    from quadlab.control.flightlogs import read_usable
+    from quadlab.control.flightlogs.splits import split
+
+    folder = FLIGHT_LOGS / "nanobench"
+    if not folder.is_dir():
+        pytest.skip(f"no NanoBench flights at {folder}")
+    train, test = split(folder)
+    return read_usable(train)[0], read_usable(test)[0]
+
+
+@pytest.fixture(scope="session")
+def calibrated(split_records):
+    """The thrust curve fitted on the split's training flights, as a vehicle file."""
+    from quadlab.control.calibration import fit_thrust, to_vehicle_file
+
+    return to_vehicle_file(fit_thrust(split_records[0]))

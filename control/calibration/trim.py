@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
 from quadlab.control.calibration.vehicle_file import VehicleFile
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.flightlogs.trim import motor_trim
@@ -34,13 +33,9 @@ class TrimFit:
 def fit_motor_trim(records: list[FlightRecord], vfile: VehicleFile) -> TrimFit | None:
     """Each flight's trim through ``vfile``'s curve, and the worst; None where no flight
     has a take-off with duty and battery."""
-
-    def curve(duty: np.ndarray, vbat: np.ndarray) -> np.ndarray:
-        return vfile.thrust(vfile.motor_volts(duty, vbat))
-
     trims = {}
     for rec in records:
-        k = motor_trim(rec, curve)
+        k = motor_trim(rec, vfile.duty_thrust)
         if k is not None:
             trims[Path(rec.source).name] = tuple(float(x) for x in k)
     if not trims:

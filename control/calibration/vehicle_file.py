@@ -97,6 +97,12 @@ class VehicleFile:
         d = np.asarray(duty, dtype=float) / 65535.0
         return motor_volts(d, vbat, self.freewheel_drop or 0.0)
 
+    def duty_thrust(self, duty: np.ndarray, vbat: np.ndarray) -> np.ndarray:
+        """N per motor on duty ``duty`` (0-65535, any shape) of a battery at ``vbat`` V
+        (broadcast): ``thrust`` of ``motor_volts``, the curve as a log's duty reads it
+        (``flightlogs.trim.Thrust``)."""
+        return self.thrust(self.motor_volts(duty, vbat))
+
     def rotor_thrust(self, command: np.ndarray, vbat: float) -> np.ndarray:
         """N per motor that this drone makes of the firmware's thrust commands ``command``
         (N per motor, the power distribution's output) on a battery at ``vbat`` V: the

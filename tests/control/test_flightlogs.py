@@ -247,30 +247,6 @@ def test_a_bad_vehicle_file_is_named(change, words, tmp_path):
         read_vehicle(tmp_path / "v.json")
 
 
-@pytest.fixture(scope="module")
-def split_records():
-    """(training, held-out) FlightRecords of the official split, read once per module
-    (skips without the shared logs)."""
-    from pathlib import Path
-
-    from quadlab.control.flightlogs import read_usable
-
-    folder = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
-    if not folder.is_dir():
-        pytest.skip(f"no NanoBench flights at {folder}")
-    train, test = split(folder)
-    return read_usable(train)[0], read_usable(test)[0]
-
-
-@pytest.fixture(scope="module")
-def calibrated(split_records):
-    """The thrust curve fitted on the official split's training flights, as a vehicle
-    file."""
-    from quadlab.control.calibration import fit_thrust, to_vehicle_file
-
-    return to_vehicle_file(fit_thrust(split_records[0]))
-
-
 def test_the_real_flights_show_where_the_firmware_caps_the_thrust(split_records):
     """The firmware's motor stage (``control.battery_compensation``) as the logged flights
     show it. PID's position loop caps its collective command at 65535 per motor, which the

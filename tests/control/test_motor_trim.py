@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,31 +20,6 @@ from quadlab.control.vehicle import CRAZYFLIE
 from quadlab.experiments.cli import main
 
 RAMP = "nanobench/B6_linear_ramp_rep2.csv.gz"
-
-
-@pytest.fixture(scope="module")
-def split_records():
-    """(training, held-out) FlightRecords of the official split (skips without them)."""
-    from quadlab.control.flightlogs import read_usable
-    from quadlab.control.flightlogs.splits import split
-
-    folder = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
-    if not folder.is_dir():
-        pytest.skip(f"no NanoBench flights at {folder}")
-    train, test = split(folder)
-    return read_usable(train)[0], read_usable(test)[0]
-
-
-@pytest.fixture(scope="module")
-def calibrated(split_records):
-    """The thrust curve fitted on the split's training flights, as a vehicle file."""
-    from quadlab.control.calibration import fit_thrust, to_vehicle_file
-
-    return to_vehicle_file(fit_thrust(split_records[0]))
-
-
-def _curve(vfile):
-    return lambda duty, vbat: vfile.thrust(vfile.motor_volts(duty, vbat))
 
 
 def test_the_trim_is_the_take_offs_end_and_nothing_else(flight_log):
@@ -78,7 +52,7 @@ def test_the_take_offs_trim_is_the_flights_and_caps_what_the_drone_made(split_re
     from quadlab.control.flightlogs.metrics import tilt_cosine, vertical_acceleration
     from quadlab.control.vehicle import GRAVITY
 
-    curve = _curve(calibrated)
+    curve = calibrated.duty_thrust
     devs, plain, trimmed = [], [], []
     for rec in split_records[0] + split_records[1]:
         air = rec.phase("airborne")

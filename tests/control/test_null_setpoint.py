@@ -88,7 +88,7 @@ def test_the_shared_flights_show_where_the_firmware_got_its_null_setpoint(flight
 
 
 def test_a_replay_gives_the_controller_the_null_setpoint_and_drops_as_the_real_drone(
-    firmware, flight_log
+    firmware, flight_log, calibrated
 ):
     """The held-out B3_figure8_medium_rep1, replayed with the thrust fitted on the
     official split's training flights: its PID loses its integrators at the null setpoint
@@ -96,15 +96,10 @@ def test_a_replay_gives_the_controller_the_null_setpoint_and_drops_as_the_real_d
     as the simulated one. Measured: z RMSE 0.047 m with the null setpoint, 0.115 m
     streaming the logged row instead (max 0.20 against 0.58 m); bounds 0.065 m and 0.09
     m, and both sink 0.3 m or more by 19.8 s."""
-    from quadlab.control.calibration import fit_thrust, to_vehicle_file
-    from quadlab.control.flightlogs import read_usable
-    from quadlab.control.flightlogs.splits import split
     from quadlab.control.replay import replay
 
-    folder = flight_log(NB + "B3_figure8_medium_rep1.csv.gz").parent
-    train = read_usable(split(folder)[0])[0]
-    vehicle = to_vehicle_file(fit_thrust(train))
-    rec = read_log(folder / "B3_figure8_medium_rep1.csv.gz")
+    vehicle = calibrated
+    rec = read_log(flight_log(NB + "B3_figure8_medium_rep1.csv.gz"))
     with_null = replay(rec, vehicle=vehicle)
     without = replay(dataclasses.replace(rec, null_setpoints=()), vehicle=vehicle)
     z_with = with_null.metrics["position_rmse_axis_m"][2]
