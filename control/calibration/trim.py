@@ -29,6 +29,13 @@ class TrimFit:
     trims: dict[str, tuple[float, float, float, float]]
     worst: float
 
+    def apply(self, vfile: VehicleFile) -> VehicleFile:
+        """``vfile`` with ``motor_trim`` (the worst) and each flight's trim in its
+        residuals (``motor_trim``: file name -> M1..M4)."""
+        res = dict(vfile.residuals)
+        res["motor_trim"] = {k: list(v) for k, v in self.trims.items()}
+        return replace(vfile, motor_trim=self.worst, residuals=res)
+
 
 def fit_motor_trim(records: list[FlightRecord], vfile: VehicleFile) -> TrimFit | None:
     """Each flight's trim through ``vfile``'s curve, and the worst; None where no flight
@@ -48,4 +55,4 @@ def with_motor_trim(vfile: VehicleFile, records: list[FlightRecord]) -> VehicleF
     """``vfile`` with the worst motor trim of ``records`` (its scenario set then flies it:
     ``VehicleFile.scenario_spreads``); unchanged when none has one."""
     fit = fit_motor_trim(records, vfile)
-    return vfile if fit is None else replace(vfile, motor_trim=fit.worst)
+    return vfile if fit is None else fit.apply(vfile)

@@ -77,7 +77,8 @@ def test_the_take_offs_trim_is_the_flights_and_caps_what_the_drone_made(split_re
 
 def test_the_calibration_keeps_the_worst_trim_and_the_set_flies_it(split_records, calibrated):
     """The training flights' worst weakest motor is 11.6 % short (+-1 %, B9's trefoil); the
-    vehicle file keeps it and the scenario set takes it (``scenario_spreads``)."""
+    vehicle file keeps it, with each flight's trim in its residuals, and the scenario set
+    takes it (``scenario_spreads``)."""
     from quadlab.control.calibration.trim import fit_motor_trim, with_motor_trim
 
     fit = fit_motor_trim(split_records[0], calibrated)
@@ -86,6 +87,9 @@ def test_the_calibration_keeps_the_worst_trim_and_the_set_flies_it(split_records
     assert min(fit.trims[n][3] for n in fit.trims if n.startswith("B9_trefoil")) < 0.9
     veh = with_motor_trim(calibrated, split_records[0])
     assert veh.scenario_spreads()["motor_trim"] == fit.worst
+    assert veh.residuals["motor_trim"]["B9_trefoil_slow_rep1.csv.gz"] == pytest.approx(
+        fit.trims["B9_trefoil_slow_rep1.csv.gz"]
+    )
 
 
 def test_the_scenario_set_flies_a_weak_motor_on_the_firmware_loops_only():
@@ -128,6 +132,8 @@ def test_the_log_and_replay_commands_say_the_trim(
         assert main(["replay", log, "--vehicle", str(tmp_path / "v.json"), "--json", *extra]) == 0
         doc = json.loads(capsys.readouterr().out)
         figures[doc["trim"]] = doc["position_rmse_m"]
+        if doc["trim"]:
+            assert doc["motor_trim"][3] == pytest.approx(0.858, abs=0.01)
     assert figures[True] >= 2.0 * figures[False]
 
 
