@@ -306,9 +306,10 @@ def replay_ticks(
     ``battery_compensation.motor_stage``); ``rotor_max`` > 0 (N per motor) caps the duty
     where the firmware's own drone reaches its rotors' full speed
     (``battery_compensation.full_speed``), 0 at full duty; motor i then makes ``gain[i]``
-    times that (the flight's motor trim, ``replay.motor_trim``: its speed, so its thrust
-    and its drag torque). One RK4 step of dt (s) on the plant vector ``p`` follows. ``states`` (n, 17) and ``thrusts`` (n, 4) fill in place;
-    ``last`` (4,) carries the controller's last commands.
+    (4,) times that (the flight's motor trim, ``flightlogs.trim.motor_trim``: its speed,
+    so its thrust and its drag torque). One RK4 step of dt (s) on the plant vector ``p``
+    follows. ``states`` (n, 17) and ``thrusts`` (n, 4, what the motors make) fill in
+    place; ``last`` (4,) carries the controller's last commands.
 
     Returns (the samples done, whether it diverged): (n, False), or (the sample after the
     one that diverged: faster than ``vmax`` m/s, upside down or not finite, True)."""

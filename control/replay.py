@@ -12,8 +12,8 @@ setpoint over that span, as the real one did, and the next logged setpoint after
 plant starts from the logged position, velocity, attitude and body rates, its rotors at the
 speeds the logged duty gives (``_start_rotor_speeds``), and is never reset to or blended
 with the log. Optionally (``trim``) its motors make the flight's motor trim
-(``flightlogs.trim``). With a calibrated vehicle (``calibration.VehicleFile``) the firmware's
-commands become this drone's thrust through the firmware's motor stage (battery
+(``flightlogs.trim``). With a calibrated vehicle (``calibration.VehicleFile``) the
+firmware's commands become this drone's thrust through the firmware's motor stage (battery
 compensation, then the cap at full duty) at the logged battery voltage
 (``VehicleFile.rotor_thrust``); without one, through the same stage and the firmware's own
 curve (the drone the firmware believes: 65535 = 0.12 N while no motor is capped).
@@ -99,9 +99,8 @@ def _start_rotor_speeds(
     """(4,) rad/s the plant's rotors start at, in quadlab's rotor order: the speeds that
     give the thrust the logged duty and battery make at sample ``k`` (through the drone's
     curve: a vehicle file's, else the firmware's own; times the motor trim ``gain`` (4,)),
-    so the motors start where the real
-    ones were (the airborne phase begins in the climb, at 85-95 % duty); the hover speed
-    where the log has no duty there."""
+    so the motors start where the real ones were (the airborne phase begins in the climb,
+    at 85-95 % duty); the hover speed where the log has no duty there."""
     duty = None if rec.duty is None else rec.duty[k]
     vb = None if rec.vbat is None else rec.vbat[k]
     if duty is None or vb is None or not (np.all(np.isfinite(duty)) and np.isfinite(vb)):

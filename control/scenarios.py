@@ -57,7 +57,10 @@ def trim_scales(trim: float) -> tuple[float, float, float, float]:
     firmware's M4, the NanoBench drone's weakest) 1 - trim, the other three 1 + trim / 3
     (the four give the curve's total, as a flight's trim is measured:
     ``flightlogs.trim``). Level, all four then make the weakest's thrust at its full duty:
-    the drone's ceiling is 1 - trim of the curve's."""
+    the drone's ceiling is 1 - trim of the curve's. The scales act on each rotor's thrust
+    coefficient, as the set's thrust error does (a propeller's shortfall: its drag torque is
+    not scaled); a replay's trim scales the motor instead, thrust and torque together
+    (``replay.replay(trim=True)``)."""
     return (1.0 - trim, 1.0 + trim / 3.0, 1.0 + trim / 3.0, 1.0 + trim / 3.0)
 
 

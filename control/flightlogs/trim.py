@@ -4,9 +4,10 @@ the others, read off the end of its take-off (``motor_trim``).
 A Crazyflie in level flight needs the same thrust of every motor, so a motor that needs
 more duty than the others makes less per duty: a worn or chipped propeller, a motor
 running hot; a battery off the centre of mass looks the same and is not told apart. The
-NanoBench drone's trim changes between its sessions: motor M4 makes 0.86-1.01 of the
-mean, M1 0.97-1.16 (35 flights), and within a flight the airborne phase's stays within a
-median 2 % of its take-off's. Its motors reach full duty at the weakest motor's, which is
+NanoBench drone's trim changes between its sessions: its weakest motor (M4 on 25 of the 35
+flights, M1 on 9) makes 0.86-0.99 of the four's mean, M4 0.86-1.06 and M1 0.91-1.17
+(through the split's training curve), and within a flight the airborne phase's trim stays
+within a median 2.1 % of its take-off's. Its motors reach full duty at the weakest motor's, which is
 the real ceiling: at 0.86 it is 14 % below four motors at the curve's full duty.
 """
 
