@@ -50,8 +50,9 @@ RUNAWAY_SPEED = 20.0
 @dataclass(frozen=True, eq=False)
 class ReplayResult:
     """A replay: times t (M,) s on the log's clock, simulated states (M, 17), the rotor
-    thrusts (M, 4) N, the replay window (start, end) s, the comparison figures, and
-    whether the flight diverged (stopped early)."""
+    thrusts (M, 4) N, the replay window (start, end) s, the comparison figures, whether
+    the flight diverged (stopped early), and the motor trim it flew (M1..M4,
+    ``flightlogs.trim.motor_trim``; None without ``trim`` or where the log cannot say)."""
 
     t: np.ndarray
     states: np.ndarray
@@ -61,6 +62,7 @@ class ReplayResult:
     controller: str = ""
     diverged: bool = False
     wall_time: float = 0.0
+    motor_trim: tuple[float, float, float, float] | None = None
 
     def table(self) -> tuple[list[str], np.ndarray]:
         """(columns, rows) for the replay CSV: t, x, y, z, vx, vy, vz, then the attitude
@@ -113,11 +115,10 @@ def _start_rotor_speeds(
     return np.clip(w, body.rotor_speed_min, body.rotor_speed_max)
 
 
-def _trim(rec: FlightRecord, vehicle: Any) -> np.ndarray:
+def _trim(rec: FlightRecord, vehicle: Any) -> np.ndarray | None:
     """(4,) the flight's motor trim (``flightlogs.trim.motor_trim``, through the drone's
-    curve) in quadlab's rotor order; ones where the log cannot say."""
-    k = motor_trim(rec, None if vehicle is None else vehicle.duty_thrust)
-    return np.ones(4) if k is None else k[list(ROTOR_MOTORS)]
+    curve) in the log's motor order (M1..M4), or None where the log cannot say."""
+    return motor_trim(rec, None if vehicle is None else vehicle.duty_thrust)
 
 
 def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
@@ -216,7 +217,8 @@ def replay(
     s[6:10] = q / np.linalg.norm(q)
     if rec.angular_velocity is not None and np.all(np.isfinite(rec.angular_velocity[k0])):
         s[10:13] = rec.angular_velocity[k0]
-    gain = _trim(rec, vehicle) if trim else np.ones(4)
+    k = _trim(rec, vehicle) if trim else None
+    gain = np.ones(4) if k is None else k[list(ROTOR_MOTORS)]  # in quadlab's rotor order
     s[13:17] = _start_rotor_speeds(rec, k0, vehicle, body, gain)
     qx, qy, qz, qw = s[6:10]
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
@@ -259,6 +261,7 @@ def replay(
         name,
         diverged,
         time.perf_counter() - t0w,
+        None if k is None else (float(k[0]), float(k[1]), float(k[2]), float(k[3])),
     )
 
 

@@ -7,8 +7,8 @@ running hot; a battery off the centre of mass looks the same and is not told apa
 NanoBench drone's trim changes between its sessions: its weakest motor (M4 on 25 of the 35
 flights, M1 on 9) makes 0.86-0.99 of the four's mean, M4 0.86-1.06 and M1 0.91-1.17
 (through the split's training curve), and within a flight the airborne phase's trim stays
-within a median 2.1 % of its take-off's. Its motors reach full duty at the weakest motor's, which is
-the real ceiling: at 0.86 it is 14 % below four motors at the curve's full duty.
+within a median 2.1 % of its take-off's. Level, the four reach their ceiling when the
+weakest reaches full duty: at 0.86 it is 14 % below four motors at the curve's full duty.
 """
 
 from __future__ import annotations

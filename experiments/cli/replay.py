@@ -86,7 +86,7 @@ def _replay(args: argparse.Namespace) -> int:
         "vehicle": args.vehicle,
         "warm_up": not args.no_warm_up,
         "trim": args.trim,
-        "motor_trim": _trim(rec, vehicle) if args.trim else None,
+        "motor_trim": None if res.motor_trim is None else list(res.motor_trim),
         **m,
         "replay_wall_time_s": res.wall_time,
     }
@@ -102,14 +102,6 @@ def _replay(args: argparse.Namespace) -> int:
             f"simulated {m['tracking_rms_sim_m']:.3f} m" + (" (DIVERGED)" if res.diverged else "")
         )
     return 1 if res.diverged else 0
-
-
-def _trim(rec, vehicle) -> list[float] | None:
-    """The motor trim the replay flew (M1..M4, ``flightlogs.trim.motor_trim``), or None."""
-    from quadlab.control.flightlogs.trim import motor_trim
-
-    k = motor_trim(rec, None if vehicle is None else vehicle.duty_thrust)
-    return None if k is None else k.tolist()
 
 
 def _plot(rec, res, path: str) -> None:
