@@ -3,7 +3,8 @@ controller, flying quadlab's plant from the logged state, free-running.
 
 From the start of the log's airborne phase to its end, the firmware ticks at 1 kHz; each
 tick the controller gets the setpoint logged last before it (position only, as the
-NanoBench flights streamed them: ``FirmwareController.set_position``), the yaw the flight
+NanoBench flights streamed their pattern; over the high-level commander's take-off ramp
+with the ramp's velocity, ``_takeoff_velocity``), the yaw the flight
 started with, and the simulated state (or, with ``estimate_error``, the simulated state
 plus the logged estimate's error against motion capture at that time). Where the log
 shows the firmware on its null setpoint (``FlightRecord.null_setpoints``: the hand-back
@@ -36,6 +37,7 @@ from quadlab.control.battery_compensation import FIRMWARE_CUBIC
 from quadlab.control.cross_track import cross_track
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
+from quadlab.control.flightlogs.metrics import SMOOTHING, smoothed
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.flightlogs.trim import motor_trim
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
@@ -79,7 +81,7 @@ def _hold(t_log: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def _changes(rows: np.ndarray) -> list[bool]:
-    """(N,) whether each of the (N, 3) rows differs from the one before (the first: True):
+    """(N,) whether each of the (N, k) rows differs from the one before (the first: True):
     where a streamed setpoint is sent again."""
     out = np.ones(len(rows), dtype=bool)
     out[1:] = np.any(rows[1:] != rows[:-1], axis=1)
@@ -121,19 +123,74 @@ def _trim(rec: FlightRecord, vehicle: Any) -> np.ndarray | None:
     return motor_trim(rec, None if vehicle is None else vehicle.duty_thrust)
 
 
+def _controller_start(rec: FlightRecord, start: float) -> float:
+    """s (the log's clock): where the real controller began to run before the take-off at
+    ``start``: the first sample of the run, reaching ``start``, in which the log streams a
+    setpoint (not all zero) and a motor turns (duty > 0); the log's first sample where the
+    log begins inside that run (as the B9 sessions' logs do, 0.1 s before the take-off);
+    ``start`` without duty or setpoints. The NanoBench B2-B8 flights stream their setpoints
+    from the ground, 1.0-1.6 s before the take-off phase: the PID's height integrator winds
+    up over that time."""
+    if rec.duty is None or rec.setpoint_position is None:
+        return start
+    k = int(np.searchsorted(rec.t, start))
+    sp = np.nan_to_num(rec.setpoint_position)
+    on = np.any(np.nan_to_num(rec.duty) > 0.0, axis=1) & np.any(sp != 0.0, axis=1)
+    while k > 0 and on[k - 1]:
+        k -= 1
+    return float(min(rec.t[k], start))
+
+
+RAMP_HOLD = (0.2, 0.002)
+"""(s, m): the take-off's setpoint ramp ends where the setpoint's height first stays within
+this band for this long (``_takeoff_velocity``)."""
+
+
+def _takeoff_velocity(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
+    """(len(t), 3) m/s: the velocity feed-forward of the high-level commander's take-off at
+    the times ``t``: the logged setpoint's smoothed derivative (``metrics.smoothed``) from
+    the log's start to the end of the take-off's setpoint ramp (RAMP_HOLD), zero after it
+    and without a take-off phase.
+
+    The NanoBench flights take off on the firmware's high-level commander (a smooth ramp
+    of the setpoint, with its velocity and acceleration) and then stream position-only
+    setpoints; the log keeps only the setpoint's position. Fed the logged estimate and
+    setpoints open loop, the firmware's Mellinger gives the logged duty over its take-off
+    within 0.05-0.19 RMS with this velocity and 0.12-0.42 without it (an acceleration as
+    well: 0.13-0.32); the PID does not use a velocity setpoint. After the ramp the streamed
+    pattern matches without one."""
+    out = np.zeros((len(t), 3))
+    take = rec.phase("takeoff")
+    if take is None or rec.setpoint_position is None or len(rec.t) < SMOOTHING[0]:
+        return out
+    sp = np.nan_to_num(rec.setpoint_position)
+    hold, band = RAMP_HOLD
+    n = max(round(hold / float(np.median(np.diff(rec.t)))), 2)
+    k = int(np.searchsorted(rec.t, take.start))
+    while k + n < len(rec.t) and np.ptp(sp[k : k + n, 2]) > band:
+        k += 1
+    ramp = t < rec.t[min(k, len(rec.t) - 1)]
+    out[ramp] = _hold(rec.t, smoothed(rec, sp, 1), t[ramp])
+    return out
+
+
 def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
-    """Run ``fc`` over the log's take-off phase at 1 kHz on the *logged* states (the
-    on-board estimate the real controller saw where the log has it, else motion capture)
-    and setpoints, driving no plant:
-    the controller's integrators and filters then hold at the replay's start what the real
-    controller's held when the drone got airborne (the PID's height integral carries most
-    of the hover thrust: started empty, a replay sags for seconds). Returns the ticks run
-    (the replay goes on counting from there, so the controllers' rate phases carry on)."""
+    """Run ``fc`` from where the real controller began (``_controller_start``: on the
+    ground, once the setpoints stream) over the log's take-off phase at 1 kHz on the
+    *logged* states (the on-board estimate the real controller saw where the log has it,
+    else motion capture) and setpoints (with the take-off's velocity feed-forward,
+    ``_takeoff_velocity``), driving no plant: the controller's integrators and filters then hold at the replay's
+    start what the real controller's held when the drone got airborne (the PID's height
+    integral carries most of the hover thrust: started empty, a replay sags for seconds;
+    started at the take-off phase rather than on the ground, its command at the airborne
+    phase's start was 0.81-0.94 of the logged one on the B2-B8 flights, 0.99-1.01 now).
+    Returns the ticks run (the replay goes on counting from there, so the controllers'
+    rate phases carry on)."""
     take = rec.phase("takeoff")
     air = rec.phase("airborne")
     if take is None or air is None or rec.setpoint_position is None:
         return 0
-    t = np.arange(take.start, air.start, 1.0 / FIRMWARE_RATE)
+    t = np.arange(_controller_start(rec, take.start), air.start, 1.0 / FIRMWARE_RATE)
     if len(t) == 0:
         return 0
     pos, vel = rec.estimate_position, rec.estimate_velocity
@@ -146,10 +203,11 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
     cols.append(_hold(rec.t, w, t) if w is not None else np.zeros((len(t), 3)))
     x = np.nan_to_num(np.column_stack(cols))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    new = _changes(sp)
+    spv = _takeoff_velocity(rec, t)
+    new = _changes(np.hstack([sp, spv]))
     for k in range(len(t)):
         if new[k]:
-            fc.set_position(sp[k], yaw)
+            fc.set_full_state(sp[k], spv[k], np.zeros(3), np.zeros(3), yaw, np.zeros(3))
         if not fc.idle_at(k):
             q = x[k, 6:10]
             fc.set_state(np.concatenate([x[k, :6], q / max(np.linalg.norm(q), 1e-9), x[k, 10:]]))
@@ -223,6 +281,7 @@ def replay(
     qx, qy, qz, qw = s[6:10]
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     sp = _hold(rec.t, rec.setpoint_position, t)
+    spv = _takeoff_velocity(rec, t)
     vb = _hold(rec.t, rec.vbat, t) if rec.vbat is not None else np.full(len(t), 3.7)
     err = np.zeros((len(t), 13))
     if estimate_error and rec.estimate_position is not None:
@@ -237,7 +296,8 @@ def replay(
     rotor_max = body.max_thrust / 4.0 if vehicle is None else 0.0  # (the cap at full speed)
     freewheel = 0.0 if vehicle is None else float(vehicle.freewheel_drop or 0.0)
     done, diverged = FK.replay_ticks(
-        states, thrusts, sp, np.array(_changes(sp)), _null_ticks(rec, t), yaw,
+        states, thrusts, sp, spv, np.array(_changes(np.hstack([sp, spv]))),
+        _null_ticks(rec, t), yaw,
         np.asarray(vb, dtype=float), err,
         k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, freewheel, rotor_max,
         gain, fc.last_output,

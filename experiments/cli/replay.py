@@ -37,7 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--no-warm-up",
         action="store_true",
         help="start the controller empty at the airborne phase (by default it is first run "
-        "over the logged take-off, so its integrators start as the real one's did)",
+        "on the logged states from where the real one began, on the ground once the "
+        "setpoints stream, over the take-off, so its integrators start as the real one's did)",
     )
     p.add_argument(
         "--trim",

@@ -350,6 +350,88 @@ def test_the_warmed_up_controller_starts_a_pid_replay_as_the_real_one_did(
     assert warm <= 0.07 and warm <= cold * 2 / 3, (warm, cold)
 
 
+def test_the_warm_up_starts_where_the_real_controller_did_on_the_ground(
+    firmware, flight_log, calibrated
+):
+    """A B-series PID flight streams its setpoints from the ground, about a second before
+    the take-off phase, and its height integrator winds up over that time: warmed up from
+    there, the replay's first command gives the logged duty's thrust (through the same
+    curve) within 2 %. Measured on the held-out B3_figure8_medium_rep1 (the split's thrust
+    curve): the controller starts 1.03 s before the take-off phase, first thrust 0.998 of
+    the logged, 0.049 m RMS with the estimate error (0.955 and 0.055 m when the warm-up
+    started at the take-off phase). A B9 log begins 0.11 s before its take-off phase, with
+    the motors already running: the warm-up starts at its first sample."""
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.replay import _controller_start, replay
+
+    rec = read_log(flight_log(NB + "B3_figure8_medium_rep1.csv.gz"))
+    take = rec.phase("takeoff")
+    assert take.start - _controller_start(rec, take.start) == pytest.approx(1.03, abs=0.02)
+    res = replay(rec, vehicle=calibrated, estimate_error=True)
+    k0 = int(np.searchsorted(rec.t, rec.phase("airborne").start))
+    real = calibrated.duty_thrust(rec.duty[k0], rec.vbat[k0]).sum()
+    assert res.thrusts[0].sum() / real == pytest.approx(1.0, abs=0.02)
+    assert res.metrics["position_rmse_m"] <= 0.052
+    b9 = read_log(flight_log(NB + "pid_B9_trefoil_slow_rep2.csv.gz"))
+    assert _controller_start(b9, b9.phase("takeoff").start) == b9.t[0]
+
+
+def _open_loop_duty(rec, feed_forward: bool, seconds: float = 3.0):
+    """(times, the firmware controller's mean duty, the logged mean duty) from the
+    controller start to ``seconds`` into the airborne phase, the controller fed the logged
+    estimate and setpoints (with or without the take-off's velocity) and no plant."""
+    from quadlab.control.battery_compensation import firmware_duty
+    from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
+    from quadlab.control.replay import (
+        FIRMWARE_MASS,
+        _changes,
+        _controller_start,
+        _hold,
+        _takeoff_velocity,
+    )
+    from quadlab.control.vehicle import CRAZYFLIE
+
+    fc = FirmwareController(rec.controller, CRAZYFLIE.with_changes(mass=FIRMWARE_MASS))
+    start = _controller_start(rec, rec.phase("takeoff").start)
+    t = np.arange(start, rec.phase("airborne").start + seconds, 1.0 / FIRMWARE_RATE)
+    cols = (rec.estimate_position, rec.estimate_velocity, rec.quaternion, rec.angular_velocity)
+    x = np.nan_to_num(np.column_stack([_hold(rec.t, c, t) for c in cols]))
+    sp = _hold(rec.t, rec.setpoint_position, t)
+    spv = _takeoff_velocity(rec, t) * float(feed_forward)
+    new, vb = _changes(np.hstack([sp, spv])), _hold(rec.t, rec.vbat, t)
+    duty = np.zeros(len(t))
+    for k in range(len(t)):
+        if new[k]:
+            fc.set_full_state(sp[k], spv[k], np.zeros(3), np.zeros(3), 0.0, np.zeros(3))
+        if not fc.idle_at(k):
+            q = x[k, 6:10]
+            fc.set_state(np.concatenate([x[k, :6], q / np.linalg.norm(q), x[k, 10:]]))
+            out = fc.step(k)
+        duty[k] = firmware_duty(out, float(vb[k])).mean()
+    return t, duty, _hold(rec.t, rec.duty.mean(axis=1) / 65535.0, t)
+
+
+def test_the_take_off_ramp_carries_the_high_level_commanders_velocity(firmware, flight_log):
+    """The Mellinger flights take off on the high-level commander (the setpoint's ramp, with
+    its velocity; the log keeps only the position) and then stream position setpoints. Fed
+    the logged estimate and setpoints open loop, the firmware's Mellinger gives the logged
+    duty over the ramp far better with the ramp's velocity than without it. Measured on
+    the nine Mellinger flights: 0.045-0.17 RMS (duty, 1 = full) against 0.16-0.44; on the
+    held-out mellinger_B9_trefoil_fast_rep2 0.080 against 0.419, the ramp ending 0.76 s
+    into the airborne phase. After the ramp the velocity is zero. Bounds: 0.12, 0.3."""
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.replay import _takeoff_velocity
+
+    rec = read_log(flight_log(NB + "mellinger_B9_trefoil_fast_rep2.csv.gz"))
+    t, with_ff, real = _open_loop_duty(rec, True)
+    _, without, _ = _open_loop_duty(rec, False)
+    ramp = np.any(_takeoff_velocity(rec, t) != 0.0, axis=1)
+    assert t[ramp][-1] - rec.phase("airborne").start == pytest.approx(0.76, abs=0.05)
+    assert not ramp[-1] and np.all(ramp[: int(np.argmin(ramp))])
+    rms = lambda d: float(np.sqrt(np.mean((d[ramp] - real[ramp]) ** 2)))  # noqa: E731
+    assert rms(with_ff) <= 0.12 and rms(without) >= 0.3, (rms(with_ff), rms(without))
+
+
 TRACKING_TRAIN = (
     "B5_helix_fast_rep1",
     "pid_B9_trefoil_slow_rep1",
@@ -357,10 +439,10 @@ TRACKING_TRAIN = (
 )
 TRACKING_HELD = ("B3_figure8_fast_rep1",)
 TRACKING_MEASURED = {
-    "B5_helix_fast_rep1": 1.15,
+    "B5_helix_fast_rep1": 1.21,
     "pid_B9_trefoil_slow_rep1": 0.98,
-    "mellinger_B9_trefoil_medium_rep1": 1.01,
-    "B3_figure8_fast_rep1": 1.22,  # held out and not covered: said so
+    "mellinger_B9_trefoil_medium_rep1": 1.03,
+    "B3_figure8_fast_rep1": 1.13,  # held out, covered by the helix's
 }
 """Real / simulated RMS cross-track error of each flight's replay with the vehicle fitted
 on TRACKING_TRAIN (measured)."""

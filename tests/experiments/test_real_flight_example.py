@@ -12,8 +12,8 @@ import pytest
 def test_log_calibrate_replay_certify(firmware, flight_log):
     """Measured: 0.371 of the firmware's thrust per command, held-out az RMSE 0.268 m/s^2,
     motor lag 28.8 ms, rotor drag x1.55 and the rotors 2.42 cm above the centre of mass
-    (the body fit), tracking scale 1.12 (the fast helix; the held-out ramp and fast
-    figure-8 not covered), replay 0.078 m, lab_maze_1 flight-ready in 2.14 s on 3.88 V with
+    (the body fit), tracking scale 1.23 (the fast helix; the held-out ramp not covered),
+    replay 0.066 m, lab_maze_1 flight-ready in 2.15 s on 3.88 V with
     the calibration's +-3.8 % thrust range and that scale; bounds as in the tests of each
     step."""
     from quadlab.experiments.scripts.real_flight_example import FLIGHT, run
@@ -26,10 +26,10 @@ def test_log_calibrate_replay_certify(firmware, flight_log):
     assert out["calibration"]["motor_time_constant"] == pytest.approx(0.0288, abs=0.003)
     assert out["calibration"]["rotor_drag_scale"] == pytest.approx(1.55, abs=0.05)
     assert out["calibration"]["rotor_height"] == pytest.approx(0.0242, abs=0.0015)
-    assert out["calibration"]["tracking_scale"] == pytest.approx(1.12, abs=0.08)
+    assert out["calibration"]["tracking_scale"] == pytest.approx(1.23, abs=0.08)
     assert out["vehicle"]["tracking_scale"] == out["calibration"]["tracking_scale"]
     assert not out["calibration"]["tracking_covers_held_out"]
-    assert out["replay"]["position_rmse_m"] <= 0.11
+    assert out["replay"]["position_rmse_m"] <= 0.075
     hi = out["calibration"]["battery_range"][1]
     assert out["vehicle"]["battery"] == hi and 0.0 < out["vehicle"]["thrust_error"] < 0.1
     t = out["trajectory"]
