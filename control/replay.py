@@ -156,9 +156,12 @@ def _takeoff_velocity(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
     of the setpoint, with its velocity and acceleration) and then stream position-only
     setpoints; the log keeps only the setpoint's position. Fed the logged estimate and
     setpoints open loop, the firmware's Mellinger gives the logged duty over its take-off
-    within 0.05-0.19 RMS with this velocity and 0.12-0.42 without it (an acceleration as
-    well: 0.13-0.32); the PID does not use a velocity setpoint. After the ramp the streamed
-    pattern matches without one."""
+    ramp within 0.045-0.17 RMS (1 = full duty) with this velocity and 0.16-0.44 without it
+    on the nine Mellinger flights (the ramp's acceleration as well made it worse on the
+    four tried); the PID does not use a velocity setpoint. After the ramp the streamed
+    pattern matches without one. The landing's ramp (the setpoint descending at a fixed x,
+    y) is left without: open loop its velocity matched the duty better on three Mellinger
+    flights and worse on four."""
     out = np.zeros((len(t), 3))
     take = rec.phase("takeoff")
     if take is None or rec.setpoint_position is None or len(rec.t) < SMOOTHING[0]:
@@ -179,13 +182,13 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
     ground, once the setpoints stream) over the log's take-off phase at 1 kHz on the
     *logged* states (the on-board estimate the real controller saw where the log has it,
     else motion capture) and setpoints (with the take-off's velocity feed-forward,
-    ``_takeoff_velocity``), driving no plant: the controller's integrators and filters then hold at the replay's
-    start what the real controller's held when the drone got airborne (the PID's height
-    integral carries most of the hover thrust: started empty, a replay sags for seconds;
-    started at the take-off phase rather than on the ground, its command at the airborne
-    phase's start was 0.81-0.94 of the logged one on the B2-B8 flights, 0.99-1.01 now).
-    Returns the ticks run (the replay goes on counting from there, so the controllers'
-    rate phases carry on)."""
+    ``_takeoff_velocity``), driving no plant: the controller's integrators and filters then
+    hold at the replay's start what the real controller's held when the drone got airborne
+    (the PID's height integral carries most of the hover thrust: started empty, a replay
+    sags for seconds; started at the take-off phase rather than on the ground, its command
+    at the airborne phase's start was 0.81-0.94 of the logged one on the B2-B8 flights,
+    0.99-1.01 now). Returns the ticks run (the replay goes on counting from there, so the
+    controllers' rate phases carry on)."""
     take = rec.phase("takeoff")
     air = rec.phase("airborne")
     if take is None or air is None or rec.setpoint_position is None:
