@@ -8,17 +8,25 @@ planner, and a stopped planner gives the null setpoint until its next command. T
 controller then outputs zero thrust, the PID reinitialises its integrators (``controllerPid``
 on zero thrust; Mellinger and Lee reset theirs likewise), and a drone whose hover needs
 its integrators (NanoBench's: PID's 36000 thrust base against a 58-62k hover command) drops
-10-50 cm before they refill. Four of the 35 shared NanoBench flights show it, at the end of
+10-50 cm before they refill. Five of the 35 shared NanoBench flights show it, at the end of
 their pattern (tests/control/test_null_setpoint.py).
 
-A log sample shows it by either of:
+A log sample shows it by any of:
 
 - the logged setpoint: the dataset resamples each signal onto the motion-capture clock by
   interpolation, so a zero setpoint between two others appears as a row that is a blend of
   its neighbours with zero (weights summing to less than BLEND_SUM, to BLEND_TOL);
 - the PID's logged command (``controller.cmd_thrust``): while its thrust is not zero the PID
   outputs at least its ``thrustMin`` (PID_THRUST_MIN), so an airborne sample below it was
-  interpolated across a zero-thrust tick.
+  interpolated across a zero-thrust tick;
+- the PID's logged command falling in one sample by more than RESET_DROP to below
+  RESET_LEVEL while the height setpoint does not step down by RESET_SETPOINT_STEP: the PID
+  restarted from empty integrators (its 36000 thrust base plus its proportional terms),
+  which it does at a null setpoint too short for a resampled sample to show (outside the
+  resets the shared PID flights' command changes by a median 11-92 counts a sample and by
+  at most 5.4k; a height setpoint stepping down could move its proportional terms faster).
+  One shared flight (B5_helix_medium_rep1) shows only this: 52056 -> 36374 at the
+  hand-back, and its replay goes from 0.099 to 0.047 m with the estimate error.
 
 Each such sample is held as the null setpoint for its sample period (the log says no more
 of its length); ``control.replay`` streams it there.
@@ -34,6 +42,15 @@ from quadlab.control.flightlogs.record import Phase
 PID_THRUST_MIN = 20000.0
 """The PID's least nonzero collective command (``PID_VEL_THRUST_MIN``,
 ``platform_defaults_cf2.h``)."""
+RESET_DROP = 12000.0
+"""Counts the PID's logged command falls by in one sample at a reset (the shared flights'
+resets fall 15-55k; no other airborne sample of theirs falls by more than 5.4k)."""
+RESET_LEVEL = 42000.0
+"""The PID's logged command restarts below this after a reset: its 36000 thrust base plus
+its proportional terms (33-37k on the shared flights)."""
+RESET_SETPOINT_STEP = 0.05
+"""m: a height setpoint stepping down by more than this in the sample may have dropped the
+command itself (through the proportional terms): not counted as a reset."""
 BLEND_SUM = 0.9
 """A setpoint row whose blend of its neighbours' weights sum to less than this holds a zero
 setpoint (a row between its neighbours sums to 1)."""
@@ -81,6 +98,16 @@ def _nonnegative_blend(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[flo
     return best
 
 
+def _resets(cmd: np.ndarray, setpoint: np.ndarray | None) -> np.ndarray:
+    """(N - 1,) bool: whether the PID's command (N,) restarted from empty integrators at
+    each sample after the first (the module's docstring)."""
+    out = (cmd[:-1] - cmd[1:] > RESET_DROP) & (cmd[1:] < RESET_LEVEL)
+    if setpoint is not None:
+        z = np.nan_to_num(np.asarray(setpoint, dtype=float)[:, 2])
+        out &= z[1:] - z[:-1] >= -RESET_SETPOINT_STEP
+    return out
+
+
 def null_setpoints(
     t: np.ndarray,
     setpoint: np.ndarray | None,
@@ -98,7 +125,8 @@ def null_setpoints(
             searched (none: no spans).
         command: (N,) the PID's logged collective command (0-65535), or None; read only
             when ``controller`` is 'pid' and the signal is live (its airborne median above
-            PID_THRUST_MIN: another controller leaves the PID's log at 0).
+            PID_THRUST_MIN: another controller leaves the PID's log at 0): below
+            PID_THRUST_MIN, or a reset (RESET_DROP, RESET_LEVEL).
         controller: the flight's controller name, or None.
 
     Each sample that shows it spans to the next sample (the last: one median sample
@@ -118,6 +146,7 @@ def null_setpoints(
         cmd = np.asarray(command, dtype=float)
         if air.any() and np.median(cmd[air]) > PID_THRUST_MIN:
             hit |= air & (cmd < PID_THRUST_MIN)
+            hit[1:] |= air[1:] & _resets(cmd, setpoint)
     period = float(np.median(np.diff(t)))
     spans: list[tuple[float, float]] = []
     for i in np.nonzero(hit)[0]:

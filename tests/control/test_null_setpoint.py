@@ -55,7 +55,8 @@ def test_the_pid_command_below_its_floor_is_a_zero_thrust_tick():
     t, sp = _stream()
     cmd = np.full(len(t), 58000.0)
     cmd[220:222] = [24000.0, PID_THRUST_MIN - 500.0]
-    assert _same(null_setpoints(t, sp, AIR, cmd, "pid"), [(t[221], t[222])])
+    # the fall to 24000 is the reset's (RESET_DROP), the sample below the floor the zero tick
+    assert _same(null_setpoints(t, sp, AIR, cmd, "pid"), [(t[220], t[222])])
     # another controller leaves the PID's log variables alone: not read
     assert null_setpoints(t, sp, AIR, cmd, "mellinger") == ()
     assert null_setpoints(t, sp, AIR, np.zeros(len(t)), "pid") == ()
@@ -64,7 +65,8 @@ def test_the_pid_command_below_its_floor_is_a_zero_thrust_tick():
 SHARED = {
     "pid_B9_trefoil_slow_rep1": [(17.76, 17.78)],
     "B3_figure8_medium_rep1": [(18.78, 18.79)],
-    "B2_circle_medium_rep1": [(20.78, 20.79)],
+    "B2_circle_medium_rep1": [(20.77, 20.79)],  # the command's drop, then below its floor
+    "B5_helix_medium_rep1": [(35.80, 35.81)],  # only the command's reset: 52056 -> 36374
     "B2_circle_fast_rep1": [(20.73, 20.74), (23.25, 23.45)],
     "B8_star_slow_rep1": [],
     "pid_B9_trefoil_slow_rep2": [],
@@ -72,7 +74,8 @@ SHARED = {
 }
 """Spans (s from the log's first row) found in shared flights, read off the logs: at the
 end of the pattern the setpoint row blends towards zero or the PID's command drops below
-its 20000 floor, then restarts near its 36000 thrust base (its integrators reset)."""
+its 20000 floor, or restarts near its 36000 thrust base in one sample (its integrators
+reset)."""
 
 
 @pytest.mark.parametrize("name", sorted(SHARED))
@@ -85,6 +88,38 @@ def test_the_shared_flights_show_where_the_firmware_got_its_null_setpoint(flight
     assert rec.summary()["null_setpoints"] == [
         {"start_s": a, "end_s": b} for a, b in rec.null_setpoints
     ]
+
+
+def test_the_pid_command_restarting_at_its_thrust_base_is_a_reset():
+    """A one-sample fall of the PID's command from its hover to near its 36000 thrust base
+    is a reset (a null setpoint too short to show); the same fall with the height setpoint
+    stepping down 0.2 m (the proportional terms) is not, nor is a fall that stays above
+    RESET_LEVEL."""
+    t, sp = _stream()
+    cmd = np.full(len(t), 52000.0)
+    cmd[220:] = 36400.0
+    assert _same(null_setpoints(t, sp, AIR, cmd, "pid"), [(t[220], t[221])])
+    stepped = sp.copy()
+    stepped[220:, 2] -= 0.2
+    assert null_setpoints(t, stepped, AIR, cmd, "pid") == ()
+    cmd[220:] = 43000.0
+    assert null_setpoints(t, sp, AIR, cmd, "pid") == ()
+
+
+def test_a_reset_alone_replays_the_drop_of_the_helix(firmware, flight_log, calibrated):
+    """B5_helix_medium_rep1 (training side) shows its hand-back only by its PID's command
+    restarting at the thrust base (35.80 s): replayed with the null setpoint there, the
+    drone sinks as the real one did. Measured with the split's thrust curve and the
+    estimate error: 0.047 m with it, 0.101 m without; bounds 0.065 m and 0.085 m."""
+    from quadlab.control.replay import replay
+
+    rec = read_log(flight_log(NB + "B5_helix_medium_rep1.csv.gz"))
+    with_null = replay(rec, vehicle=calibrated, estimate_error=True)
+    without = replay(
+        dataclasses.replace(rec, null_setpoints=()), vehicle=calibrated, estimate_error=True
+    )
+    a, b = with_null.metrics["position_rmse_m"], without.metrics["position_rmse_m"]
+    assert a <= 0.065 and b >= 0.085, (a, b)
 
 
 def test_a_replay_gives_the_controller_the_null_setpoint_and_drops_as_the_real_drone(
