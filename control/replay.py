@@ -177,25 +177,21 @@ def _takeoff_velocity(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
-    """Run ``fc`` from where the real controller began (``_controller_start``: on the
-    ground, once the setpoints stream) over the log's take-off phase at 1 kHz on the
-    *logged* states (the on-board estimate the real controller saw where the log has it,
-    else motion capture) and setpoints (with the take-off's velocity feed-forward,
-    ``_takeoff_velocity``), driving no plant: the controller's integrators and filters then
-    hold at the replay's start what the real controller's held when the drone got airborne
-    (the PID's height integral carries most of the hover thrust: started empty, a replay
-    sags for seconds; started at the take-off phase rather than on the ground, its command
-    at the airborne phase's start was 0.81-0.94 of the logged one on the B2-B8 flights,
-    0.99-1.01 now). Returns the ticks run (the replay goes on counting from there, so the
-    controllers' rate phases carry on)."""
-    take = rec.phase("takeoff")
-    air = rec.phase("airborne")
-    if take is None or air is None or rec.setpoint_position is None:
-        return 0
-    t = np.arange(_controller_start(rec, take.start), air.start, 1.0 / FIRMWARE_RATE)
-    if len(t) == 0:
-        return 0
+def open_loop(
+    fc: FirmwareController,
+    rec: FlightRecord,
+    t: np.ndarray,
+    yaw: float = 0.0,
+    *,
+    feed_forward: bool = True,
+) -> np.ndarray:
+    """The controller ``fc`` run at the firmware ticks ``t`` (s, the log's clock, 1 kHz
+    apart) on the *logged* states (the on-board estimate the real controller saw where the
+    log has it, else motion capture) and setpoints (with the take-off's velocity
+    feed-forward, ``_takeoff_velocity``, unless not ``feed_forward``; ``yaw`` rad),
+    driving no plant. Returns its (len(t), 4) uncapped commands, N per motor in quadlab's
+    rotor order (on an idle tick the last ones): what the warm-up runs, and how the
+    take-off's velocity was checked against the logged duty (tests)."""
     pos, vel = rec.estimate_position, rec.estimate_velocity
     cols = [
         _hold(rec.t, rec.position if pos is None else pos, t),
@@ -206,15 +202,39 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
     cols.append(_hold(rec.t, w, t) if w is not None else np.zeros((len(t), 3)))
     x = np.nan_to_num(np.column_stack(cols))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    spv = _takeoff_velocity(rec, t)
+    spv = _takeoff_velocity(rec, t) if feed_forward else np.zeros((len(t), 3))
     new = _changes(np.hstack([sp, spv]))
+    out = np.empty((len(t), 4))
+    last = fc.last_output
     for k in range(len(t)):
         if new[k]:
             fc.set_full_state(sp[k], spv[k], np.zeros(3), np.zeros(3), yaw, np.zeros(3))
         if not fc.idle_at(k):
             q = x[k, 6:10]
             fc.set_state(np.concatenate([x[k, :6], q / max(np.linalg.norm(q), 1e-9), x[k, 10:]]))
-            fc.step(k)
+            last = fc.step(k)
+        out[k] = last
+    return out
+
+
+def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
+    """Run ``fc`` open loop (``open_loop``) from where the real controller began
+    (``_controller_start``: on the ground, once the setpoints stream) over the log's
+    take-off phase: the controller's integrators and filters then hold at the replay's
+    start what the real controller's held when the drone got airborne (the PID's height
+    integral carries most of the hover thrust: started empty, a replay sags for seconds;
+    started at the take-off phase rather than on the ground, its command at the airborne
+    phase's start was 0.81-0.94 of the logged one on the B2-B8 flights, 0.99-1.01 now).
+    Returns the ticks run (the replay goes on counting from there, so the controllers'
+    rate phases carry on)."""
+    take = rec.phase("takeoff")
+    air = rec.phase("airborne")
+    if take is None or air is None or rec.setpoint_position is None:
+        return 0
+    t = np.arange(_controller_start(rec, take.start), air.start, 1.0 / FIRMWARE_RATE)
+    if len(t) == 0:
+        return 0
+    open_loop(fc, rec, t, yaw)
     return len(t)
 
 

@@ -378,36 +378,19 @@ def test_the_warm_up_starts_where_the_real_controller_did_on_the_ground(
 
 def _open_loop_duty(rec, feed_forward: bool, seconds: float = 3.0):
     """(times, the firmware controller's mean duty, the logged mean duty) from the
-    controller start to ``seconds`` into the airborne phase, the controller fed the logged
-    estimate and setpoints (with or without the take-off's velocity) and no plant."""
+    controller start to ``seconds`` into the airborne phase: ``replay.open_loop`` (the
+    logged estimate and setpoints, with or without the take-off's velocity, no plant)."""
     from quadlab.control.battery_compensation import firmware_duty
     from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
-    from quadlab.control.replay import (
-        FIRMWARE_MASS,
-        _changes,
-        _controller_start,
-        _hold,
-        _takeoff_velocity,
-    )
+    from quadlab.control.replay import FIRMWARE_MASS, _controller_start, _hold, open_loop
     from quadlab.control.vehicle import CRAZYFLIE
 
     fc = FirmwareController(rec.controller, CRAZYFLIE.with_changes(mass=FIRMWARE_MASS))
     start = _controller_start(rec, rec.phase("takeoff").start)
     t = np.arange(start, rec.phase("airborne").start + seconds, 1.0 / FIRMWARE_RATE)
-    cols = (rec.estimate_position, rec.estimate_velocity, rec.quaternion, rec.angular_velocity)
-    x = np.nan_to_num(np.column_stack([_hold(rec.t, c, t) for c in cols]))
-    sp = _hold(rec.t, rec.setpoint_position, t)
-    spv = _takeoff_velocity(rec, t) * float(feed_forward)
-    new, vb = _changes(np.hstack([sp, spv])), _hold(rec.t, rec.vbat, t)
-    duty = np.zeros(len(t))
-    for k in range(len(t)):
-        if new[k]:
-            fc.set_full_state(sp[k], spv[k], np.zeros(3), np.zeros(3), 0.0, np.zeros(3))
-        if not fc.idle_at(k):
-            q = x[k, 6:10]
-            fc.set_state(np.concatenate([x[k, :6], q / np.linalg.norm(q), x[k, 10:]]))
-            out = fc.step(k)
-        duty[k] = firmware_duty(out, float(vb[k])).mean()
+    commands = open_loop(fc, rec, t, feed_forward=feed_forward)
+    vb = _hold(rec.t, rec.vbat, t)
+    duty = np.array([firmware_duty(c, float(v)).mean() for c, v in zip(commands, vb, strict=True)])
     return t, duty, _hold(rec.t, rec.duty.mean(axis=1) / 65535.0, t)
 
 
