@@ -146,11 +146,12 @@ RAMP_HOLD = (0.2, 0.002)
 this band for this long (``_takeoff_velocity``)."""
 
 
-def _takeoff_velocity(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
-    """(len(t), 3) m/s: the velocity feed-forward of the high-level commander's take-off at
-    the times ``t``: the logged setpoint's smoothed derivative (``metrics.smoothed``) from
-    the log's start to the end of the take-off's setpoint ramp (RAMP_HOLD), zero after it
-    and without a take-off phase.
+def _takeoff_velocity(rec: FlightRecord) -> np.ndarray:
+    """(N, 3) m/s at the log's N samples: the velocity feed-forward of the high-level
+    commander's take-off: the logged setpoint's smoothed derivative (``metrics.smoothed``)
+    from the log's start to the end of the take-off's setpoint ramp (RAMP_HOLD), zero
+    after it and without a take-off phase (held to the firmware's ticks like the setpoint,
+    ``_hold``).
 
     The NanoBench flights take off on the firmware's high-level commander (a smooth ramp
     of the setpoint, with its velocity and acceleration) and then stream position-only
@@ -162,7 +163,7 @@ def _takeoff_velocity(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
     pattern matches without one. The landing's ramp (the setpoint descending at a fixed x,
     y) is left without: open loop its velocity matched the duty better on three Mellinger
     flights and worse on four."""
-    out = np.zeros((len(t), 3))
+    out = np.zeros((len(rec.t), 3))
     take = rec.phase("takeoff")
     if take is None or rec.setpoint_position is None or len(rec.t) < SMOOTHING[0]:
         return out
@@ -172,8 +173,8 @@ def _takeoff_velocity(rec: FlightRecord, t: np.ndarray) -> np.ndarray:
     k = int(np.searchsorted(rec.t, take.start))
     while k + n < len(rec.t) and np.ptp(sp[k : k + n, 2]) > band:
         k += 1
-    ramp = t < rec.t[min(k, len(rec.t) - 1)]
-    out[ramp] = _hold(rec.t, smoothed(rec, sp, 1), t[ramp])
+    k = min(k, len(rec.t) - 1)
+    out[:k] = smoothed(rec, sp, 1)[:k]
     return out
 
 
@@ -183,15 +184,16 @@ def open_loop(
     t: np.ndarray,
     yaw: float = 0.0,
     *,
-    feed_forward: bool = True,
+    velocity: np.ndarray | None = None,
 ) -> np.ndarray:
     """The controller ``fc`` run at the firmware ticks ``t`` (s, the log's clock, 1 kHz
     apart) on the *logged* states (the on-board estimate the real controller saw where the
-    log has it, else motion capture) and setpoints (with the take-off's velocity
-    feed-forward, ``_takeoff_velocity``, unless not ``feed_forward``; ``yaw`` rad),
-    driving no plant. Returns its (len(t), 4) uncapped commands, N per motor in quadlab's
-    rotor order (on an idle tick the last ones): what the warm-up runs, and how the
-    take-off's velocity was checked against the logged duty (tests)."""
+    log has it, else motion capture) and setpoints with the velocity feed-forward
+    ``velocity`` ((N, 3) m/s at the log's samples; default the take-off's,
+    ``_takeoff_velocity``; ``yaw`` rad), driving no plant. Returns its (len(t), 4)
+    uncapped commands, N per motor in quadlab's rotor order (on an idle tick the last
+    ones): what the warm-up runs, and how the take-off's velocity was checked against the
+    logged duty (tests)."""
     pos, vel = rec.estimate_position, rec.estimate_velocity
     cols = [
         _hold(rec.t, rec.position if pos is None else pos, t),
@@ -202,7 +204,7 @@ def open_loop(
     cols.append(_hold(rec.t, w, t) if w is not None else np.zeros((len(t), 3)))
     x = np.nan_to_num(np.column_stack(cols))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    spv = _takeoff_velocity(rec, t) if feed_forward else np.zeros((len(t), 3))
+    spv = _hold(rec.t, _takeoff_velocity(rec) if velocity is None else velocity, t)
     new = _changes(np.hstack([sp, spv]))
     out = np.empty((len(t), 4))
     last = fc.last_output
@@ -217,10 +219,11 @@ def open_loop(
     return out
 
 
-def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
+def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float, velocity: np.ndarray) -> int:
     """Run ``fc`` open loop (``open_loop``) from where the real controller began
     (``_controller_start``: on the ground, once the setpoints stream) over the log's
-    take-off phase: the controller's integrators and filters then hold at the replay's
+    take-off phase (``velocity``: the take-off's, ``_takeoff_velocity``): the controller's
+    integrators and filters then hold at the replay's
     start what the real controller's held when the drone got airborne (the PID's height
     integral carries most of the hover thrust: started empty, a replay sags for seconds;
     started at the take-off phase rather than on the ground, its command at the airborne
@@ -234,7 +237,7 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float) -> int:
     t = np.arange(_controller_start(rec, take.start), air.start, 1.0 / FIRMWARE_RATE)
     if len(t) == 0:
         return 0
-    open_loop(fc, rec, t, yaw)
+    open_loop(fc, rec, t, yaw, velocity=velocity)
     return len(t)
 
 
@@ -304,14 +307,15 @@ def replay(
     qx, qy, qz, qw = s[6:10]
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    spv = _takeoff_velocity(rec, t)
+    ramp = _takeoff_velocity(rec)
+    spv = _hold(rec.t, ramp, t)
     vb = _hold(rec.t, rec.vbat, t) if rec.vbat is not None else np.full(len(t), 3.7)
     err = np.zeros((len(t), 13))
     if estimate_error and rec.estimate_position is not None:
         err[:, 0:3] = _hold(rec.t, rec.estimate_position - rec.position, t)
         if rec.estimate_velocity is not None:
             err[:, 3:6] = _hold(rec.t, rec.estimate_velocity - rec.velocity, t)
-    k_warm = _warm_up(fc, rec, yaw) if warm_up else 0
+    k_warm = _warm_up(fc, rec, yaw, ramp) if warm_up else 0
     states = np.empty((len(t), 17))
     thrusts = np.zeros((len(t), 4))
     states[0] = s

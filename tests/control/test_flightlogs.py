@@ -388,7 +388,8 @@ def _open_loop_duty(rec, feed_forward: bool, seconds: float = 3.0):
     fc = FirmwareController(rec.controller, CRAZYFLIE.with_changes(mass=FIRMWARE_MASS))
     start = _controller_start(rec, rec.phase("takeoff").start)
     t = np.arange(start, rec.phase("airborne").start + seconds, 1.0 / FIRMWARE_RATE)
-    commands = open_loop(fc, rec, t, feed_forward=feed_forward)
+    velocity = None if feed_forward else np.zeros((len(rec.t), 3))
+    commands = open_loop(fc, rec, t, velocity=velocity)
     vb = _hold(rec.t, rec.vbat, t)
     duty = np.array([firmware_duty(c, float(v)).mean() for c, v in zip(commands, vb, strict=True)])
     return t, duty, _hold(rec.t, rec.duty.mean(axis=1) / 65535.0, t)
@@ -403,12 +404,12 @@ def test_the_take_off_ramp_carries_the_high_level_commanders_velocity(firmware, 
     held-out mellinger_B9_trefoil_fast_rep2 0.080 against 0.419, the ramp ending 0.76 s
     into the airborne phase. After the ramp the velocity is zero. Bounds: 0.12, 0.3."""
     from quadlab.control.flightlogs import read_log
-    from quadlab.control.replay import _takeoff_velocity
+    from quadlab.control.replay import _hold, _takeoff_velocity
 
     rec = read_log(flight_log(NB + "mellinger_B9_trefoil_fast_rep2.csv.gz"))
     t, with_ff, real = _open_loop_duty(rec, True)
     _, without, _ = _open_loop_duty(rec, False)
-    ramp = np.any(_takeoff_velocity(rec, t) != 0.0, axis=1)
+    ramp = np.any(_hold(rec.t, _takeoff_velocity(rec), t) != 0.0, axis=1)
     assert t[ramp][-1] - rec.phase("airborne").start == pytest.approx(0.76, abs=0.05)
     assert not ramp[-1] and np.all(ramp[: int(np.argmin(ramp))])
     rms = lambda d: float(np.sqrt(np.mean((d[ramp] - real[ramp]) ** 2)))  # noqa: E731
