@@ -223,13 +223,12 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float, velocity: np
     """Run ``fc`` open loop (``open_loop``) from where the real controller began
     (``_controller_start``: on the ground, once the setpoints stream) over the log's
     take-off phase (``velocity``: the take-off's, ``_takeoff_velocity``): the controller's
-    integrators and filters then hold at the replay's
-    start what the real controller's held when the drone got airborne (the PID's height
-    integral carries most of the hover thrust: started empty, a replay sags for seconds;
-    started at the take-off phase rather than on the ground, its command at the airborne
-    phase's start was 0.81-0.94 of the logged one on the B2-B8 flights, 0.99-1.01 now).
-    Returns the ticks run (the replay goes on counting from there, so the controllers'
-    rate phases carry on)."""
+    integrators and filters then hold at the replay's start what the real controller's
+    held when the drone got airborne (the PID's height integral carries most of the hover
+    thrust: started empty, a replay sags for seconds; started at the take-off phase rather
+    than on the ground, its command at the airborne phase's start was 0.81-0.94 of the
+    logged one on the B2-B8 flights, 0.99-1.01 now). Returns the ticks run (the replay
+    goes on counting from there, so the controllers' rate phases carry on)."""
     take = rec.phase("takeoff")
     air = rec.phase("airborne")
     if take is None or air is None or rec.setpoint_position is None:
