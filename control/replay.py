@@ -47,6 +47,9 @@ FIRMWARE_MASS = 0.029
 ``platform_defaults_cf2.h``): what the logged drone's Mellinger used."""
 RUNAWAY_SPEED = 20.0
 """m/s: a replay faster than this has diverged and stops."""
+FULL_DUTY = 0.99
+"""Of 65535: a logged motor at or above this duty is at full duty (``compare``'s
+``full_duty_s``)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -356,7 +359,9 @@ def compare(rec: FlightRecord, res: ReplayResult) -> dict[str, Any]:
     position RMSE and maximum (m), per axis and over the first 10 s, and the RMS tracking
     error (position minus setpoint), real and simulated, and the RMS cross-track error
     (each position's distance from the nearest setpoint of the window: the path's error,
-    without the lag along it), real and simulated (m)."""
+    without the lag along it), real and simulated (m), and ``full_duty_s``: the time (s)
+    the real flight spent with a motor at full duty (``FULL_DUTY``; None without duty), where
+    the replay's error is the flight's thrust on the day (``replay_envelope``)."""
     w = (rec.t >= res.window[0]) & (rec.t <= res.window[1])
     tt = rec.t[w]
     sim = np.column_stack([np.interp(tt, res.t, res.states[:, i]) for i in range(3)])
@@ -378,5 +383,17 @@ def compare(rec: FlightRecord, res: ReplayResult) -> dict[str, Any]:
         "tracking_rms_sim_m": rms(sim - sp),
         "cross_track_rms_real_m": rms(cross_track(real, sp)),
         "cross_track_rms_sim_m": rms(cross_track(sim, sp)),
+        "full_duty_s": _full_duty_time(rec, w),
         "diverged": res.diverged,
     }
+
+
+def _full_duty_time(rec: FlightRecord, w: np.ndarray) -> float | None:
+    """s of the samples ``w`` (bool, (N,)) with a logged motor at full duty (``FULL_DUTY``),
+    each sample counting until the next; None where the log has no duty."""
+    if rec.duty is None or not np.any(w):
+        return None
+    i = np.flatnonzero(w)
+    dt = np.diff(rec.t[i], append=rec.t[i[-1]])
+    full = np.any(np.asarray(rec.duty[i], dtype=float) >= FULL_DUTY * 65535.0, axis=1)
+    return float(np.sum(dt[full]))

@@ -1,7 +1,8 @@
-"""``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error] [--csv SIM.csv]
-[--plot P.png] [--json]``: a recorded flight's setpoints flown again by the firmware's
-controller on quadlab's plant, and the simulation against the real flight
-(``control.replay``)."""
+"""``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error] [--trim]
+[--thrust-envelope] [--csv SIM.csv] [--plot P.png] [--json]``: a recorded flight's setpoints
+flown again by the firmware's controller on quadlab's plant, and the simulation against the
+real flight (``control.replay``; the envelope over the vehicle's thrust spread:
+``control.replay_envelope``)."""
 
 from __future__ import annotations
 
@@ -47,6 +48,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "quadlab log shows it), so they reach full duty where the real ones did",
     )
     p.add_argument(
+        "--thrust-envelope",
+        action="store_true",
+        help="replay again with the vehicle's thrust curve scaled by its flight-to-flight "
+        "spread either way (needs --vehicle with thrust_spread): whether the replay's error "
+        "is the flight's thrust on the day (control.replay_envelope)",
+    )
+    p.add_argument(
         "--csv",
         default=None,
         metavar="SIM.csv",
@@ -64,17 +72,27 @@ def _replay(args: argparse.Namespace) -> int:
     from quadlab.control.calibration import read_vehicle
     from quadlab.control.flightlogs import read_log
     from quadlab.control.replay import replay
+    from quadlab.control.replay_envelope import thrust_envelope
 
     vehicle = read_vehicle(args.vehicle) if args.vehicle else None
+    if args.thrust_envelope and (vehicle is None or vehicle.thrust_spread is None):
+        from quadlab.experiments.cli import UsageError
+
+        raise UsageError(
+            "--thrust-envelope needs --vehicle with a thrust_spread (quadlab calibrate on "
+            "two flights or more writes it)"
+        )
     rec = read_log(args.log)
-    res = replay(
-        rec,
-        args.controller,
-        vehicle,
-        estimate_error=args.estimate_error,
-        warm_up=not args.no_warm_up,
-        trim=args.trim,
-    )
+    opts = {
+        "controller": args.controller,
+        "estimate_error": args.estimate_error,
+        "warm_up": not args.no_warm_up,
+        "trim": args.trim,
+    }
+    res = replay(rec, vehicle=vehicle, **opts)
+    env = None
+    if args.thrust_envelope:
+        env = thrust_envelope(rec, vehicle, nominal_m=res.metrics["position_rmse_m"], **opts)
     if args.csv:
         cols, rows = res.table()
         np.savetxt(args.csv, rows, delimiter=",", header=",".join(cols), comments="", fmt="%.9f")
@@ -89,6 +107,7 @@ def _replay(args: argparse.Namespace) -> int:
         "trim": args.trim,
         "motor_trim": None if res.motor_trim is None else list(res.motor_trim),
         **m,
+        "thrust_envelope": None if env is None else env.as_dict(),
         "replay_wall_time_s": res.wall_time,
     }
     if args.json:
@@ -102,6 +121,14 @@ def _replay(args: argparse.Namespace) -> int:
             f"the first 10 s; tracking error RMS real {m['tracking_rms_real_m']:.3f} m, "
             f"simulated {m['tracking_rms_sim_m']:.3f} m" + (" (DIVERGED)" if res.diverged else "")
         )
+        if m["full_duty_s"]:
+            print(f"the real flight had a motor at full duty for {m['full_duty_s']:.2f} s")
+        if env is not None:
+            lo, hi = env.position_rmse_m
+            print(
+                f"thrust x{env.scales[0]:.3f} / x{env.scales[1]:.3f} (the vehicle's "
+                f"flight-to-flight spread): {lo:.3f} / {hi:.3f} m RMS, moved {env.moved_m:.3f} m"
+            )
     return 1 if res.diverged else 0
 
 

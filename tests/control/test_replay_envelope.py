@@ -1,0 +1,107 @@
+"""A replay's thrust envelope (``control.replay_envelope``) and the time a real flight spent
+with a motor at full duty (``replay.compare``'s ``full_duty_s``).
+
+Data: NanoBench (Ullah and Baca, arXiv 2603.09908, 2026; BSD 3-Clause), read from
+../shared/flight-logs (skipped when absent; its licence stays there)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from quadlab.control.errors import ControlError
+from quadlab.control.flightlogs import read_log
+from quadlab.control.replay import FULL_DUTY, ReplayResult, compare
+from quadlab.control.replay_envelope import ThrustEnvelope, thrust_envelope
+from quadlab.experiments.cli import main
+
+PID_FAST = "nanobench/pid_B9_trefoil_fast_rep2.csv.gz"
+QUIET = "nanobench/mellinger_B9_trefoil_medium_rep2.csv.gz"
+RAMP = "nanobench/B6_linear_ramp_rep2.csv.gz"
+
+
+def _logged_as_replay(rec) -> ReplayResult:
+    """The log's own motion capture over its airborne phase, as a replay (error 0)."""
+    air = rec.phase("airborne")
+    w = (rec.t >= air.start) & (rec.t <= air.end)
+    states = np.zeros((int(w.sum()), 17))
+    states[:, :3] = rec.position[w]
+    return ReplayResult(rec.t[w], states, np.zeros((len(states), 4)), (air.start, air.end))
+
+
+def test_full_duty_time_counts_the_samples_with_a_motor_at_full_duty(flight_log):
+    """Motor 2 at 65535 over exactly 1.5 s of the airborne phase and every motor at 40000
+    elsewhere: 1.5 s within one sample (0.011 s); 0 at just below FULL_DUTY; None without
+    duty; the comparison against the log itself is 0 m."""
+    rec = read_log(flight_log(QUIET))
+    air = rec.phase("airborne")
+    duty = np.full((len(rec.t), 4), 40000.0)
+    span = (rec.t >= air.start + 2.0) & (rec.t < air.start + 3.5)
+    duty[span, 1] = 65535.0
+    m = compare(dataclasses.replace(rec, duty=duty), _logged_as_replay(rec))
+    assert m["full_duty_s"] == pytest.approx(1.5, abs=0.011)
+    assert m["position_rmse_m"] == 0.0
+    duty[span, 1] = FULL_DUTY * 65535.0 - 1.0
+    assert compare(dataclasses.replace(rec, duty=duty), _logged_as_replay(rec))["full_duty_s"] == 0
+    assert (
+        compare(dataclasses.replace(rec, duty=None), _logged_as_replay(rec))["full_duty_s"] is None
+    )
+
+
+def test_the_envelope_refuses_what_it_cannot_scale(flight_log, calibrated):
+    """No vehicle file, a file without a spread, a spread outside (0, 0.5): ControlError
+    naming what is missing, before anything is replayed."""
+    rec = read_log(flight_log(QUIET))
+    with pytest.raises(ControlError, match="needs a calibrated vehicle file"):
+        thrust_envelope(rec, None)
+    with pytest.raises(ControlError, match="no thrust_spread"):
+        thrust_envelope(rec, dataclasses.replace(calibrated, thrust_spread=None))
+    for bad in (0.0, 0.5, -0.1, float("nan"), "2%"):
+        with pytest.raises(ControlError, match="thrust spread"):
+            thrust_envelope(rec, calibrated, bad)
+
+
+def test_the_envelope_tells_a_replay_the_days_thrust_sets_from_one_it_does_not(
+    firmware, flight_log, calibrated
+):
+    """With the split's training curve (spread 1.9 %): the held-out Mellinger medium
+    trefoil, never at full duty, moves 4 mm over +-1 spread (bound 1 cm); the held-out PID
+    fast trefoil (a motor at full duty for 1.19 s, its height loop ringing by 0.6 m on a
+    3.2-3.5 V battery) replays 0.21 m off at the curve, 0.24 m at -1 spread and 0.17 m at
+    +1: it moves by a third of its error (bound >= 0.03 m), and more thrust brings it
+    closer, as the thrust fit found that flight's drone 5-9 % above the curve at its
+    highest duty. The ramp had a motor at full duty for 5.9 s (+-0.1)."""
+    quiet = thrust_envelope(read_log(flight_log(QUIET)), calibrated)
+    assert quiet.spread == pytest.approx(calibrated.thrust_spread)
+    assert quiet.scales == pytest.approx((1 - quiet.spread, 1 + quiet.spread))
+    assert quiet.moved_m <= 0.01
+    rec = read_log(flight_log(PID_FAST))
+    env = thrust_envelope(rec, calibrated)
+    lo, hi = env.position_rmse_m
+    assert lo > env.nominal_m > hi
+    assert env.moved_m >= 0.03
+    assert isinstance(env, ThrustEnvelope) and env.as_dict()["moved_m"] == env.moved_m
+    ramp = read_log(flight_log(RAMP))
+    m = compare(ramp, _logged_as_replay(ramp))
+    assert m["full_duty_s"] == pytest.approx(5.9, abs=0.1)
+
+
+def test_the_replay_command_gives_the_envelope(firmware, flight_log, calibrated, tmp_path, capsys):
+    """``quadlab replay --thrust-envelope --json`` gives the envelope at the file's spread
+    and the full-duty time; without a vehicle file it exits 2 with one line."""
+    log = str(flight_log(PID_FAST))
+    calibrated.write(tmp_path / "v.json")
+    args = ["replay", log, "--vehicle", str(tmp_path / "v.json"), "--thrust-envelope"]
+    assert main([*args, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    env = doc["thrust_envelope"]
+    assert env["spread"] == pytest.approx(calibrated.thrust_spread)
+    assert env["nominal_m"] == doc["position_rmse_m"]
+    assert doc["full_duty_s"] == pytest.approx(1.19, abs=0.02)
+    assert main(args) == 0
+    assert "flight-to-flight spread" in capsys.readouterr().out
+    assert main(["replay", log, "--thrust-envelope"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--thrust-envelope needs --vehicle" in err and "\n" not in err
