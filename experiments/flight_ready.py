@@ -208,7 +208,7 @@ def flight_ready_trajectory(
     *,
     budget: TrackingBudget | None = None,
     method: str = "astar",
-    rounds: int = 6,
+    rounds: int = 12,
     refinements: int = 2,
     processes: int = 2,
     vehicle: VehicleParams | None = None,
@@ -227,7 +227,8 @@ def flight_ready_trajectory(
             first setup, ``control.budgets.budget_for``, times the set's
             ``tracking_scale``; the rounds tighten it where any setup's flights fall short).
         method: planner of the guide path; plan_options: passed to it.
-        rounds: most optimise-and-certify rounds.
+        rounds: most optimise-and-certify rounds (a backstop: they stop sooner when two in
+            a row make no progress, the stall rule of the module's docstring).
         refinements: most rounds spent loosening a tightened budget that keeps more than
             REFINE_SLACK to spare (``_refined``), after the rounds.
         processes: certification worker processes.

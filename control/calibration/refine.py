@@ -102,12 +102,14 @@ def _summary(rows: dict[str, float]) -> dict[str, float]:
 
 def _residuals_one(args: tuple[FlightRecord, VehicleFile, np.ndarray, float]) -> np.ndarray:
     """Simulated minus real positions (3 n,) of one flight's replay with parameters x over
-    the first ``window`` s of its airborne phase."""
+    the first ``window`` s of its airborne phase, the controller on the true state (as the
+    refinement's README figures were measured; the replay's default sees the estimate's
+    error)."""
     from quadlab.control.replay import replay
 
     rec, vfile, x, window = args
     trial = replace(vfile, **dict(zip(PARAMETERS, (float(v) for v in x), strict=True)))
-    res = replay(rec, vehicle=trial, duration=window)
+    res = replay(rec, vehicle=trial, duration=window, estimate_error=False)
     w = (rec.t >= res.window[0]) & (rec.t <= res.window[1])
     tt = rec.t[w][::SAMPLE_EVERY]
     sim = np.column_stack([np.interp(tt, res.t, res.states[:, k]) for k in range(3)])

@@ -1,6 +1,6 @@
-"""``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error] [--trim]
-[--thrust-envelope] [--csv SIM.csv] [--plot P.png] [--json]``: a recorded flight's setpoints
-flown again by the firmware's controller on quadlab's plant, and the simulation against the
+"""``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error |
+--true-state] [--trim] [--thrust-envelope] [--csv SIM.csv] [--plot P.png] [--json]``: a
+recorded flight's setpoints flown again by the firmware's controller on quadlab's plant, and the simulation against the
 real flight (``control.replay``; the envelope over the vehicle's thrust spread:
 ``control.replay_envelope``)."""
 
@@ -29,10 +29,23 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=FIRMWARE_CONTROLLERS,
         help="the firmware controller (default: the log's)",
     )
-    p.add_argument(
+    seen = p.add_mutually_exclusive_group()
+    seen.add_argument(
         "--estimate-error",
-        action="store_true",
-        help="the controller sees the logged estimate's error against motion capture",
+        dest="estimate_error",
+        action="store_const",
+        const=True,
+        default=None,
+        help="the controller sees the logged estimate's error against motion capture, as the "
+        "real one flew on the estimate (the default wherever the log has the on-board "
+        "estimate; given, a log without one is an error)",
+    )
+    seen.add_argument(
+        "--true-state",
+        dest="estimate_error",
+        action="store_const",
+        const=False,
+        help="the controller sees the simulated state itself, without the estimate's error",
     )
     p.add_argument(
         "--no-warm-up",
@@ -104,6 +117,7 @@ def _replay(args: argparse.Namespace) -> int:
         "controller": res.controller,
         "vehicle": args.vehicle,
         "warm_up": not args.no_warm_up,
+        "estimate_error": res.estimate_error,
         "trim": args.trim,
         "motor_trim": None if res.motor_trim is None else list(res.motor_trim),
         **m,
@@ -120,6 +134,11 @@ def _replay(args: argparse.Namespace) -> int:
             f"{m['position_max_m']:.3f} m at most, {m['position_rmse_first_10s_m']:.3f} m over "
             f"the first 10 s; tracking error RMS real {m['tracking_rms_real_m']:.3f} m, "
             f"simulated {m['tracking_rms_sim_m']:.3f} m" + (" (DIVERGED)" if res.diverged else "")
+        )
+        print(
+            "the controller saw the logged estimate's error"
+            if res.estimate_error
+            else "the controller saw the true state"
         )
         if m["full_duty_s"]:
             print(f"the real flight had a motor at full duty for {m['full_duty_s']:.2f} s")

@@ -69,6 +69,7 @@ def _one(world_path: str, setups: tuple[str, ...], vehicle: Any, spreads: dict) 
         "ceiling_n": res.limits.max_thrust_accel * mass,
         "peak_over_ceiling": s["peak_thrust_ratio"],
         "point_mass_limit": s.get("point_mass_limit"),
+        "rounds": s.get("rounds"),
         "wall_time": _since(t0),
     }
 

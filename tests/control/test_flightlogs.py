@@ -376,6 +376,46 @@ def test_the_warm_up_starts_where_the_real_controller_did_on_the_ground(
     assert _controller_start(b9, b9.phase("takeoff").start) == b9.t[0]
 
 
+def test_the_replay_sees_the_estimate_where_the_log_has_it(
+    firmware, flight_log, calibrated, tmp_path, capsys
+):
+    """The real controller flew on the on-board estimate, so a replay does by default where
+    the log has one: with the split's thrust curve (no body fit) the held-out Mellinger
+    slow trefoil replays 0.043 m off (+-0.005) by default, as with ``estimate_error=True``
+    exactly, and 0.053 m (+-0.005) on the true state. Without an estimate the default is the true state and insisting on the estimate
+    is an error naming the file; on the command line ``--true-state`` and
+    ``--estimate-error`` exclude each other (exit 2)."""
+    import dataclasses
+
+    from quadlab.control.replay import replay
+
+    path = flight_log(NB + "mellinger_B9_trefoil_slow_rep2.csv.gz")
+    rec = read_log(path)
+    seen = replay(rec, vehicle=calibrated)
+    assert seen.estimate_error
+    assert seen.metrics == replay(rec, vehicle=calibrated, estimate_error=True).metrics
+    assert seen.metrics["position_rmse_m"] == pytest.approx(0.043, abs=0.005)
+    true = replay(rec, vehicle=calibrated, estimate_error=False)
+    assert not true.estimate_error
+    assert true.metrics["position_rmse_m"] == pytest.approx(0.053, abs=0.005)
+    blind = dataclasses.replace(rec, estimate_position=None, estimate_velocity=None)
+    plain = replay(blind, vehicle=calibrated)  # (its warm-up on motion capture: within 0.1 mm)
+    assert not plain.estimate_error
+    assert plain.metrics["position_rmse_m"] == pytest.approx(
+        true.metrics["position_rmse_m"], abs=1e-4
+    )
+    with pytest.raises(FlightLogError, match="no on-board estimate"):
+        replay(blind, vehicle=calibrated, estimate_error=True)
+    calibrated.write(tmp_path / "v.json")
+    args = ["replay", str(path), "--vehicle", str(tmp_path / "v.json"), "--json"]
+    assert main([*args, "--true-state"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["estimate_error"] is False
+    assert doc["position_rmse_m"] == pytest.approx(true.metrics["position_rmse_m"], rel=1e-9)
+    assert main([*args, "--true-state", "--estimate-error"]) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
 def _open_loop_duty(rec, feed_forward: bool, seconds: float = 3.0):
     """(times, the firmware controller's mean duty, the logged mean duty) from the
     controller start to ``seconds`` into the airborne phase: ``replay.open_loop`` (the

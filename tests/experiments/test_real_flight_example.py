@@ -13,7 +13,8 @@ def test_log_calibrate_replay_certify(firmware, flight_log):
     """Measured: 0.371 of the firmware's thrust per command, held-out az RMSE 0.268 m/s^2,
     motor lag 28.8 ms, rotor drag x1.55 and the rotors 2.42 cm above the centre of mass
     (the body fit), tracking scale 1.23 (the fast helix; the held-out ramp not covered),
-    replay 0.066 m, lab_maze_1 flight-ready in 2.15 s on 3.88 V with
+    replay 0.037 m (the controller seeing the logged estimate's error, the replay's default;
+    0.066 m on the true state), lab_maze_1 flight-ready in 2.15 s on 3.88 V with
     the calibration's +-3.8 % thrust range and that scale; bounds as in the tests of each
     step."""
     from quadlab.experiments.scripts.real_flight_example import FLIGHT, run
@@ -29,7 +30,7 @@ def test_log_calibrate_replay_certify(firmware, flight_log):
     assert out["calibration"]["tracking_scale"] == pytest.approx(1.23, abs=0.08)
     assert out["vehicle"]["tracking_scale"] == out["calibration"]["tracking_scale"]
     assert not out["calibration"]["tracking_covers_held_out"]
-    assert out["replay"]["position_rmse_m"] <= 0.075
+    assert out["replay"]["position_rmse_m"] <= 0.045
     hi = out["calibration"]["battery_range"][1]
     assert out["vehicle"]["battery"] == hi and 0.0 < out["vehicle"]["thrust_error"] < 0.1
     t = out["trajectory"]
