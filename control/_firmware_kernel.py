@@ -292,13 +292,13 @@ def fly_ticks(
 
 @njit(cache=True)
 def replay_ticks(
-    states, thrusts, sp, spv, new, null, yaw, vbat, err, first_tick, p, dt, vmax,
+    states, thrusts, sp, ff, new, null, yaw, vbat, err, first_tick, p, dt, vmax,
     h, st, sensors, setpoint, sp32, control, control32, motors, every_tick,
     cubic, freewheel, rotor_max, gain, last,
 ):  # fmt: skip
     """A logged flight replayed (``control.replay``): tick k streams the position setpoint
-    ``sp[k]`` (n, 3) m with the velocity feed-forward ``spv[k]`` (n, 3) m/s (the take-off's,
-    else zero) and ``yaw`` (rad) where ``new[k]`` (and on the first tick after a
+    ``sp[k]`` (n, 3) m with the feed-forward ``ff[k]`` (n, 6: velocity m/s, acceleration
+    m/s^2; the take-off's, else zero) and ``yaw`` (rad) where ``new[k]`` (and on the first tick after a
     null one), or the firmware's null setpoint (every word zero) where ``null[k]``, runs
     the controller (firmware tick ``first_tick + k``) on the state ``states[k]`` plus the
     logged estimate error ``err[k]`` (13,) on its computing ticks and on the first, and
@@ -326,7 +326,8 @@ def replay_ticks(
             resume = True
         elif new[k] or resume:
             ev[0], ev[1], ev[2] = sp[k, 0], sp[k, 1], sp[k, 2]
-            ev[3], ev[4], ev[5] = spv[k, 0], spv[k, 1], spv[k, 2]
+            for i in range(6):
+                ev[3 + i] = ff[k, i]
             write_full_state(setpoint, sp32, ev)
             resume = False
         tick = first_tick + k

@@ -4,7 +4,7 @@ controller, flying quadlab's plant from the logged state, free-running.
 From the start of the log's airborne phase to its end, the firmware ticks at 1 kHz; each
 tick the controller gets the setpoint logged last before it (position only, as the
 NanoBench flights streamed their pattern; over the high-level commander's take-off ramp
-with the ramp's velocity, ``_takeoff_velocity``), the yaw the flight
+with the ramp's velocity and acceleration, ``flightlogs.takeoff``), the yaw the flight
 started with, and the simulated state plus the logged estimate's error against motion
 capture at that time (``estimate_error``: by default wherever the log has the on-board
 estimate, since that is what the real controller saw; else the simulated state itself). Where the log
@@ -38,8 +38,8 @@ from quadlab.control.battery_compensation import FIRMWARE_CUBIC
 from quadlab.control.cross_track import cross_track
 from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
-from quadlab.control.flightlogs.metrics import SMOOTHING, smoothed
 from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.control.flightlogs.takeoff import takeoff_feed_forward
 from quadlab.control.flightlogs.trim import motor_trim
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 
@@ -147,56 +147,19 @@ def _controller_start(rec: FlightRecord, start: float) -> float:
     return float(min(rec.t[k], start))
 
 
-RAMP_HOLD = (0.2, 0.002)
-"""(s, m): the take-off's setpoint ramp ends where the setpoint's height first stays within
-this band for this long (``_takeoff_velocity``)."""
-
-
-def _takeoff_velocity(rec: FlightRecord) -> np.ndarray:
-    """(N, 3) m/s at the log's N samples: the velocity feed-forward of the high-level
-    commander's take-off: the logged setpoint's smoothed derivative (``metrics.smoothed``)
-    from the log's start to the end of the take-off's setpoint ramp (RAMP_HOLD), zero
-    after it and without a take-off phase (held to the firmware's ticks like the setpoint,
-    ``_hold``).
-
-    The NanoBench flights take off on the firmware's high-level commander (a smooth ramp
-    of the setpoint, with its velocity and acceleration) and then stream position-only
-    setpoints; the log keeps only the setpoint's position. Fed the logged estimate and
-    setpoints open loop, the firmware's Mellinger gives the logged duty over its take-off
-    ramp within 0.045-0.17 RMS (1 = full duty) with this velocity and 0.16-0.44 without it
-    on the nine Mellinger flights (the ramp's acceleration as well made it worse on the
-    four tried); the PID does not use a velocity setpoint. After the ramp the streamed
-    pattern matches without one. The landing's ramp (the setpoint descending at a fixed x,
-    y) is left without: open loop its velocity matched the duty better on three Mellinger
-    flights and worse on four."""
-    out = np.zeros((len(rec.t), 3))
-    take = rec.phase("takeoff")
-    if take is None or rec.setpoint_position is None or len(rec.t) < SMOOTHING[0]:
-        return out
-    sp = np.nan_to_num(rec.setpoint_position)
-    hold, band = RAMP_HOLD
-    n = max(round(hold / float(np.median(np.diff(rec.t)))), 2)
-    k = int(np.searchsorted(rec.t, take.start))
-    while k + n < len(rec.t) and np.ptp(sp[k : k + n, 2]) > band:
-        k += 1
-    k = min(k, len(rec.t) - 1)
-    out[:k] = smoothed(rec, sp, 1)[:k]
-    return out
-
-
 def open_loop(
     fc: FirmwareController,
     rec: FlightRecord,
     t: np.ndarray,
     yaw: float = 0.0,
     *,
-    velocity: np.ndarray | None = None,
+    feed_forward: np.ndarray | None = None,
 ) -> np.ndarray:
     """The controller ``fc`` run at the firmware ticks ``t`` (s, the log's clock, 1 kHz
     apart) on the *logged* states (the on-board estimate the real controller saw where the
-    log has it, else motion capture) and setpoints with the velocity feed-forward
-    ``velocity`` ((N, 3) m/s at the log's samples; default the take-off's,
-    ``_takeoff_velocity``; ``yaw`` rad), driving no plant. Returns its (len(t), 4)
+    log has it, else motion capture) and setpoints with the feed-forward ``feed_forward``
+    ((N, 6) at the log's samples: velocity m/s and acceleration m/s^2; default the
+    take-off's, ``flightlogs.takeoff.takeoff_feed_forward``; ``yaw`` rad), driving no plant. Returns its (len(t), 4)
     uncapped commands, N per motor in quadlab's rotor order (on an idle tick the last
     ones): what the warm-up runs, and how the take-off's velocity was checked against the
     logged duty (tests)."""
@@ -210,13 +173,13 @@ def open_loop(
     cols.append(_hold(rec.t, w, t) if w is not None else np.zeros((len(t), 3)))
     x = np.nan_to_num(np.column_stack(cols))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    spv = _hold(rec.t, _takeoff_velocity(rec) if velocity is None else velocity, t)
-    new = _changes(np.hstack([sp, spv]))
+    ff = _hold(rec.t, takeoff_feed_forward(rec) if feed_forward is None else feed_forward, t)
+    new = _changes(np.hstack([sp, ff]))
     out = np.empty((len(t), 4))
     last = fc.last_output
     for k in range(len(t)):
         if new[k]:
-            fc.set_full_state(sp[k], spv[k], np.zeros(3), np.zeros(3), yaw, np.zeros(3))
+            fc.set_full_state(sp[k], ff[k, :3], ff[k, 3:], np.zeros(3), yaw, np.zeros(3))
         if not fc.idle_at(k):
             q = x[k, 6:10]
             fc.set_state(np.concatenate([x[k, :6], q / max(np.linalg.norm(q), 1e-9), x[k, 10:]]))
@@ -225,10 +188,12 @@ def open_loop(
     return out
 
 
-def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float, velocity: np.ndarray) -> int:
+def _warm_up(
+    fc: FirmwareController, rec: FlightRecord, yaw: float, feed_forward: np.ndarray
+) -> int:
     """Run ``fc`` open loop (``open_loop``) from where the real controller began
     (``_controller_start``: on the ground, once the setpoints stream) over the log's
-    take-off phase (``velocity``: the take-off's, ``_takeoff_velocity``): the controller's
+    take-off phase (``feed_forward``: the take-off's, ``takeoff_feed_forward``): the controller's
     integrators and filters then hold at the replay's start what the real controller's
     held when the drone got airborne (the PID's height integral carries most of the hover
     thrust: started empty, a replay sags for seconds; started at the take-off phase rather
@@ -242,7 +207,7 @@ def _warm_up(fc: FirmwareController, rec: FlightRecord, yaw: float, velocity: np
     t = np.arange(_controller_start(rec, take.start), air.start, 1.0 / FIRMWARE_RATE)
     if len(t) == 0:
         return 0
-    open_loop(fc, rec, t, yaw, velocity=velocity)
+    open_loop(fc, rec, t, yaw, feed_forward=feed_forward)
     return len(t)
 
 
@@ -316,8 +281,8 @@ def replay(
     qx, qy, qz, qw = s[6:10]
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     sp = _hold(rec.t, rec.setpoint_position, t)
-    ramp = _takeoff_velocity(rec)
-    spv = _hold(rec.t, ramp, t)
+    ramp = takeoff_feed_forward(rec)
+    ff = _hold(rec.t, ramp, t)
     vb = _hold(rec.t, rec.vbat, t) if rec.vbat is not None else np.full(len(t), 3.7)
     err = np.zeros((len(t), 13))
     if estimate_error is None:
@@ -338,7 +303,7 @@ def replay(
     rotor_max = body.max_thrust / 4.0 if vehicle is None else 0.0  # (the cap at full speed)
     freewheel = 0.0 if vehicle is None else float(vehicle.freewheel_drop or 0.0)
     done, diverged = FK.replay_ticks(
-        states, thrusts, sp, spv, np.array(_changes(np.hstack([sp, spv]))),
+        states, thrusts, sp, ff, np.array(_changes(np.hstack([sp, ff]))),
         _null_ticks(rec, t), yaw,
         np.asarray(vb, dtype=float), err,
         k_warm, p, dt, RUNAWAY_SPEED, *fc.kernel_args(), cubic, freewheel, rotor_max,

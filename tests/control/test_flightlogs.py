@@ -381,8 +381,8 @@ def test_the_replay_sees_the_estimate_where_the_log_has_it(
 ):
     """The real controller flew on the on-board estimate, so a replay does by default where
     the log has one: with the split's thrust curve (no body fit) the held-out Mellinger
-    slow trefoil replays 0.043 m off (+-0.005) by default, as with ``estimate_error=True``
-    exactly, and 0.053 m (+-0.005) on the true state. Without an estimate the default is the true state and insisting on the estimate
+    slow trefoil replays 0.041 m off (+-0.004) by default, as with ``estimate_error=True``
+    exactly, and 0.048 m (+-0.004) on the true state. Without an estimate the default is the true state and insisting on the estimate
     is an error naming the file; on the command line ``--true-state`` and
     ``--estimate-error`` exclude each other (exit 2)."""
     import dataclasses
@@ -394,10 +394,10 @@ def test_the_replay_sees_the_estimate_where_the_log_has_it(
     seen = replay(rec, vehicle=calibrated)
     assert seen.estimate_error
     assert seen.metrics == replay(rec, vehicle=calibrated, estimate_error=True).metrics
-    assert seen.metrics["position_rmse_m"] == pytest.approx(0.043, abs=0.005)
+    assert seen.metrics["position_rmse_m"] == pytest.approx(0.041, abs=0.004)
     true = replay(rec, vehicle=calibrated, estimate_error=False)
     assert not true.estimate_error
-    assert true.metrics["position_rmse_m"] == pytest.approx(0.053, abs=0.005)
+    assert true.metrics["position_rmse_m"] == pytest.approx(0.048, abs=0.004)
     blind = dataclasses.replace(rec, estimate_position=None, estimate_velocity=None)
     plain = replay(blind, vehicle=calibrated)  # (its warm-up on motion capture: within 0.1 mm)
     assert not plain.estimate_error
@@ -419,7 +419,7 @@ def test_the_replay_sees_the_estimate_where_the_log_has_it(
 def _open_loop_duty(rec, feed_forward: bool, seconds: float = 3.0):
     """(times, the firmware controller's mean duty, the logged mean duty) from the
     controller start to ``seconds`` into the airborne phase: ``replay.open_loop`` (the
-    logged estimate and setpoints, with or without the take-off's velocity, no plant)."""
+    logged estimate and setpoints, with or without the take-off's feed-forward, no plant)."""
     from quadlab.control.battery_compensation import firmware_duty
     from quadlab.control.firmware import FIRMWARE_RATE, FirmwareController
     from quadlab.control.replay import FIRMWARE_MASS, _controller_start, _hold, open_loop
@@ -428,32 +428,35 @@ def _open_loop_duty(rec, feed_forward: bool, seconds: float = 3.0):
     fc = FirmwareController(rec.controller, CRAZYFLIE.with_changes(mass=FIRMWARE_MASS))
     start = _controller_start(rec, rec.phase("takeoff").start)
     t = np.arange(start, rec.phase("airborne").start + seconds, 1.0 / FIRMWARE_RATE)
-    velocity = None if feed_forward else np.zeros((len(rec.t), 3))
-    commands = open_loop(fc, rec, t, velocity=velocity)
+    ff = None if feed_forward else np.zeros((len(rec.t), 6))
+    commands = open_loop(fc, rec, t, feed_forward=ff)
     vb = _hold(rec.t, rec.vbat, t)
     duty = np.array([firmware_duty(c, float(v)).mean() for c, v in zip(commands, vb, strict=True)])
     return t, duty, _hold(rec.t, rec.duty.mean(axis=1) / 65535.0, t)
 
 
-def test_the_take_off_ramp_carries_the_high_level_commanders_velocity(firmware, flight_log):
-    """The Mellinger flights take off on the high-level commander (the setpoint's ramp, with
-    its velocity; the log keeps only the position) and then stream position setpoints. Fed
-    the logged estimate and setpoints open loop, the firmware's Mellinger gives the logged
-    duty over the ramp far better with the ramp's velocity than without it. Measured on
-    the nine Mellinger flights: 0.045-0.17 RMS (duty, 1 = full) against 0.16-0.44; on the
-    held-out mellinger_B9_trefoil_fast_rep2 0.080 against 0.419, the ramp ending 0.76 s
-    into the airborne phase. After the ramp the velocity is zero. Bounds: 0.12, 0.3."""
+def test_the_take_off_ramp_carries_the_high_level_commanders_feed_forward(firmware, flight_log):
+    """The Mellinger flights take off on the high-level commander (its 7th-order ramp, with
+    velocity and acceleration; the log keeps only the position, with stalls:
+    ``flightlogs.takeoff``) and then stream position setpoints. Fed the logged estimate and
+    setpoints open loop, the firmware's Mellinger gives the logged duty over the ramp far
+    better with the fitted ramp's velocity and acceleration than without. Measured on the
+    nine Mellinger flights: 0.010-0.069 RMS (duty, 1 = full) against 0.15-0.39 (0.045-0.17
+    with the logged setpoint's smoothed derivative as the velocity); on the held-out
+    mellinger_B9_trefoil_fast_rep2 0.016 against 0.390, the ramp ending 0.96 s into the
+    airborne phase. After the ramp the feed-forward is zero. Bounds: 0.04, 0.3."""
     from quadlab.control.flightlogs import read_log
-    from quadlab.control.replay import _hold, _takeoff_velocity
+    from quadlab.control.flightlogs.takeoff import takeoff_feed_forward
+    from quadlab.control.replay import _hold
 
     rec = read_log(flight_log(NB + "mellinger_B9_trefoil_fast_rep2.csv.gz"))
     t, with_ff, real = _open_loop_duty(rec, True)
     _, without, _ = _open_loop_duty(rec, False)
-    ramp = np.any(_hold(rec.t, _takeoff_velocity(rec), t) != 0.0, axis=1)
-    assert t[ramp][-1] - rec.phase("airborne").start == pytest.approx(0.76, abs=0.05)
-    assert not ramp[-1] and np.all(ramp[: int(np.argmin(ramp))])
+    ramp = np.any(_hold(rec.t, takeoff_feed_forward(rec), t) != 0.0, axis=1)
+    assert t[ramp][-1] - rec.phase("airborne").start == pytest.approx(0.96, abs=0.05)
+    assert not ramp[-1] and np.all(ramp[int(np.argmax(ramp)) : int(np.flatnonzero(ramp)[-1])])
     rms = lambda d: float(np.sqrt(np.mean((d[ramp] - real[ramp]) ** 2)))  # noqa: E731
-    assert rms(with_ff) <= 0.12 and rms(without) >= 0.3, (rms(with_ff), rms(without))
+    assert rms(with_ff) <= 0.04 and rms(without) >= 0.3, (rms(with_ff), rms(without))
 
 
 TRACKING_TRAIN = (

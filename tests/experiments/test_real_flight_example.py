@@ -13,8 +13,8 @@ def test_log_calibrate_replay_certify(firmware, flight_log):
     """Measured: 0.371 of the firmware's thrust per command, held-out az RMSE 0.268 m/s^2,
     motor lag 28.8 ms, rotor drag x1.55 and the rotors 2.42 cm above the centre of mass
     (the body fit), tracking scale 1.23 (the fast helix; the held-out ramp not covered),
-    replay 0.037 m (the controller seeing the logged estimate's error, the replay's default;
-    0.066 m on the true state), lab_maze_1 flight-ready in 2.15 s on 3.88 V with
+    replay 0.036 m (the controller seeing the logged estimate's error, the replay's default;
+    0.065 m on the true state), lab_maze_1 flight-ready in 2.15 s on 3.88 V with
     the calibration's +-3.8 % thrust range and that scale; bounds as in the tests of each
     step."""
     from quadlab.experiments.scripts.real_flight_example import FLIGHT, run
