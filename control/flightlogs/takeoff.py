@@ -97,8 +97,9 @@ def _ramp_samples(rec: FlightRecord) -> int | None:
 
 START_DURATIONS = (1.0, 2.0, 3.0)
 """s: the ramp durations the fit starts from (besides the log's own span)."""
-FITTED_STARTS = 2
-"""The starting points (``_starts``) of least cost the fit is run from."""
+FITTED_STARTS = 1
+"""The starting points (``_starts``) of least cost the fit is run from (on the 35 shared
+flights two give the same fits, within 13 us, in twice the time: 28 against 16 ms)."""
 
 
 def _starts(tt: np.ndarray, z: np.ndarray, rec: FlightRecord) -> list[list[float]]:
