@@ -41,11 +41,15 @@ class TrackingFit:
         scale: >= 1, the least factor covering every training flight's real RMS
             cross-track error by its simulated one.
         train, held_out: flight name -> real / simulated RMS cross-track error.
+        replay_train, replay_held_out: flight name -> the same replays' position RMSE
+            against motion capture (m): the calibrated model's replay error, each side.
     """
 
     scale: float
     train: dict[str, float] = field(default_factory=dict)
     held_out: dict[str, float] = field(default_factory=dict)
+    replay_train: dict[str, float] = field(default_factory=dict)
+    replay_held_out: dict[str, float] = field(default_factory=dict)
 
     def covers_held_out(self) -> bool:
         """Whether the scale covers every held-out flight too (True without any)."""
@@ -58,7 +62,8 @@ class TrackingFit:
         return replace(vfile, tracking_scale=self.scale, residuals=res)
 
 
-def _ratio(args: tuple[FlightRecord, VehicleFile]) -> float:
+def _replayed(args: tuple[FlightRecord, VehicleFile]) -> tuple[float, float]:
+    """(real / simulated RMS cross-track error, position RMSE m) of one flight's replay."""
     from quadlab.control.replay import replay
 
     rec, vfile = args
@@ -69,7 +74,28 @@ def _ratio(args: tuple[FlightRecord, VehicleFile]) -> float:
             f"{rec.source}: its replay gives no cross-track error to compare (real {real}, "
             f"simulated {sim} m{', diverged' if m['diverged'] else ''})"
         )
-    return float(real / sim)
+    return float(real / sim), float(m["position_rmse_m"])
+
+
+def _replays(
+    vfile: VehicleFile, records: list[FlightRecord], processes: int
+) -> tuple[dict[str, float], dict[str, float]]:
+    """(flight name -> cross-track ratio, flight name -> position RMSE m) of every
+    record's replay (``_replayed``) in ``processes`` worker processes; a flight's name is
+    its file's stem, its path where an earlier file has that stem."""
+    jobs = [(r, vfile) for r in records]
+    if processes > 1 and len(jobs) > 1:
+        with worker_pool(min(processes, len(jobs))) as pool:
+            got = list(pool.map(_replayed, jobs))
+    else:
+        got = [_replayed(j) for j in jobs]
+    ratios: dict[str, float] = {}
+    rmse: dict[str, float] = {}
+    for r, (q, e) in zip(records, got, strict=True):
+        name = Path(r.source).name.split(".csv")[0]
+        key = r.source if name in ratios else name  # two files of one name: the second's path
+        ratios[key], rmse[key] = q, e
+    return ratios, rmse
 
 
 def tracking_ratios(
@@ -78,17 +104,7 @@ def tracking_ratios(
     """Flight name (its file's stem; its path where an earlier file has that stem) -> real /
     simulated RMS cross-track error of its replay with ``vfile``, in ``processes`` worker
     processes."""
-    jobs = [(r, vfile) for r in records]
-    if processes > 1 and len(jobs) > 1:
-        with worker_pool(min(processes, len(jobs))) as pool:
-            ratios = list(pool.map(_ratio, jobs))
-    else:
-        ratios = [_ratio(j) for j in jobs]
-    out: dict[str, float] = {}
-    for r, q in zip(records, ratios, strict=True):
-        name = Path(r.source).name.split(".csv")[0]
-        out[r.source if name in out else name] = q  # two files of one name: the second's path
-    return out
+    return _replays(vfile, records, processes)[0]
 
 
 def fit_tracking_scale(
@@ -104,14 +120,24 @@ def fit_tracking_scale(
     if not train:
         raise ControlError("tracking scale: expected at least one training flight")
     firmware_module()  # a clear error, naming the install, before any worker starts
-    tr = tracking_ratios(vfile, list(train), processes)
-    ho = tracking_ratios(vfile, list(held_out), processes) if held_out else {}
-    return TrackingFit(max(1.0, max(tr.values())), tr, ho)
+    tr, tr_rmse = _replays(vfile, list(train), processes)
+    ho, ho_rmse = _replays(vfile, list(held_out), processes) if held_out else ({}, {})
+    return TrackingFit(max(1.0, max(tr.values())), tr, ho, tr_rmse, ho_rmse)
 
 
 def summary(fit: TrackingFit) -> dict[str, Any]:
-    """JSON-ready: the scale, each side's ratios and their largest, and whether the scale
-    covers the held-out flights."""
+    """JSON-ready: the scale, each side's ratios and their largest, whether the scale
+    covers the held-out flights, and each side's replay position RMSE (m: per flight, mean,
+    most)."""
+
+    def rmse(d: dict[str, float]) -> dict[str, Any]:
+        v = list(d.values())
+        return {
+            "flights": d,
+            "mean": float(np.mean(v)) if v else None,
+            "max": max(v) if v else None,
+        }
+
     return {
         "scale": fit.scale,
         "train": fit.train,
@@ -119,4 +145,5 @@ def summary(fit: TrackingFit) -> dict[str, Any]:
         "train_max": max(fit.train.values()) if fit.train else None,
         "held_out_max": max(fit.held_out.values()) if fit.held_out else None,
         "covers_held_out": fit.covers_held_out(),
+        "replay_rmse": {"train": rmse(fit.replay_train), "held_out": rmse(fit.replay_held_out)},
     }

@@ -10,7 +10,8 @@ simulation-error refinement of the
 motor lag, inertia and rotor drag on closed-loop replays of the training flights
 (``calibration.refine``). Then, unless ``--no-tracking`` (and where the firmware bindings
 are installed), each flight replayed once more to compare its real cross-track error with the
-simulated one (``calibration.tracking``: the scenario set's ``tracking_scale``). It reports
+simulated one (``calibration.tracking``: the scenario set's ``tracking_scale``) and to give
+the replay's position error, training against held out. It reports
 the parameters with their spread, each flight's residual, and the held-out flights' against
 the training ones. A log that cannot be used
 (no airborne phase, no motion capture), or that repeats a flight already given (the shared
@@ -25,6 +26,9 @@ import math
 import sys
 
 from quadlab.experiments.results import strict_json
+
+REPLAY_EVERY = 0.08
+"""m: the replay error the report counts flights within (the issue's per-flight target)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -220,6 +224,16 @@ def _calibrate(args: argparse.Namespace) -> int:
                 f"the scenario set judges each flight {tracking['scale']:.2f}x as far off its "
                 "path as simulated"
             )
+            rep = tracking["replay_rmse"]
+            side = [
+                f"{name} {len(rep[key]['flights'])} flights {rep[key]['mean']:.3f} m mean, "
+                f"{rep[key]['max']:.3f} at most, "
+                f"{sum(v <= REPLAY_EVERY for v in rep[key]['flights'].values())} within "
+                f"{REPLAY_EVERY:g}"
+                for key, name in (("train", "training"), ("held_out", "held out"))
+                if rep[key]["flights"]
+            ]
+            print(f"replays (position RMSE against motion capture): {'; '.join(side)}")
     return 0
 
 

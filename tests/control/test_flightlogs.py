@@ -481,8 +481,9 @@ def test_the_tracking_scale_covers_the_real_cross_track_error_by_the_simulated_o
     """``quadlab calibrate`` replays each flight (its controller, the logged battery and
     estimate error, the calibrated drone) and compares RMS cross-track errors: the scale is
     the largest real / simulated ratio of the training flights, at least 1, and lands in
-    the file, its scenario spreads and the JSON. MEASURED holds the ratios of these flights
-    (the fast helix is the training side's largest on the official split); bounds +-0.08."""
+    the file, its scenario spreads and the JSON, with each replay's position error.
+    MEASURED holds the ratios of these flights (the fast helix is the training side's
+    largest on the official split); bounds +-0.08."""
     pytest.importorskip("cffirmware")
     from quadlab.control.calibration import read_vehicle
 
@@ -498,6 +499,16 @@ def test_the_tracking_scale_covers_the_real_cross_track_error_by_the_simulated_o
     assert doc["covers_held_out"] == (doc["held_out_max"] <= doc["scale"])
     veh = read_vehicle(out)
     assert veh.tracking_scale == doc["scale"] == veh.scenario_spreads()["tracking_scale"]
+    # the same replays' position error, each side: the written drone's replay exactly
+    from quadlab.control.flightlogs import read_log
+    from quadlab.control.replay import replay
+
+    rep = doc["replay_rmse"]
+    assert sorted(rep["train"]["flights"]) == sorted(TRACKING_TRAIN)
+    mine = replay(read_log(held[0]), vehicle=veh).metrics["position_rmse_m"]
+    assert rep["held_out"]["flights"][TRACKING_HELD[0]] == pytest.approx(mine, rel=1e-9)
+    assert rep["train"]["mean"] == pytest.approx(np.mean(list(rep["train"]["flights"].values())))
+    assert rep["held_out"]["max"] == max(rep["held_out"]["flights"].values())
 
 
 def test_without_the_firmware_the_calibration_skips_the_tracking_scale_and_says_so(
