@@ -298,11 +298,11 @@ def replay_ticks(
 ):  # fmt: skip
     """A logged flight replayed (``control.replay``): tick k streams the position setpoint
     ``sp[k]`` (n, 3) m with the feed-forward ``ff[k]`` (n, 6: velocity m/s, acceleration
-    m/s^2; the take-off's, else zero) and ``yaw`` (rad) where ``new[k]`` (and on the first tick after a
-    null one), or the firmware's null setpoint (every word zero) where ``null[k]``, runs
-    the controller (firmware tick ``first_tick + k``) on the state ``states[k]`` plus the
-    logged estimate error ``err[k]`` (13,) on its computing ticks and on the first, and
-    turns its commands into thrust on the logged battery ``vbat[k]`` V through the drone's
+    m/s^2; the take-off's, else zero) and ``yaw`` (rad) where ``new[k]`` (and on the first
+    tick after a null one), or the firmware's null setpoint (every word zero) where
+    ``null[k]``, runs the controller (firmware tick ``first_tick + k``) on the state
+    ``states[k]`` plus the logged estimate error ``err[k]`` (13,) on its computing ticks and
+    on the first, and turns its commands into thrust on the logged battery ``vbat[k]`` V through the drone's
     ``cubic`` (c0..c3, N in motor volts) and freewheel drop ``freewheel`` (V;
     ``battery_compensation.motor_stage``); ``rotor_max`` > 0 (N per motor) caps the duty
     where the firmware's own drone reaches its rotors' full speed

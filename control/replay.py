@@ -7,9 +7,9 @@ NanoBench flights streamed their pattern; over the high-level commander's take-o
 with the ramp's velocity and acceleration, ``flightlogs.takeoff``), the yaw the flight
 started with, and the simulated state plus the logged estimate's error against motion
 capture at that time (``estimate_error``: by default wherever the log has the on-board
-estimate, since that is what the real controller saw; else the simulated state itself). Where the log
-shows the firmware on its null setpoint (``FlightRecord.null_setpoints``: the hand-back
-from streamed setpoints to the high-level commander), the controller gets the null
+estimate, since that is what the real controller saw; else the simulated state itself).
+Where the log shows the firmware on its null setpoint (``FlightRecord.null_setpoints``: the
+hand-back from streamed setpoints to the high-level commander), the controller gets the null
 setpoint over that span, as the real one did, and the next logged setpoint after it. The
 plant starts from the logged position, velocity, attitude and body rates, its rotors at the
 speeds the logged duty gives (``_start_rotor_speeds``), and is never reset to or blended
@@ -159,10 +159,10 @@ def open_loop(
     apart) on the *logged* states (the on-board estimate the real controller saw where the
     log has it, else motion capture) and setpoints with the feed-forward ``feed_forward``
     ((N, 6) at the log's samples: velocity m/s and acceleration m/s^2; default the
-    take-off's, ``flightlogs.takeoff.takeoff_feed_forward``; ``yaw`` rad), driving no plant. Returns its (len(t), 4)
-    uncapped commands, N per motor in quadlab's rotor order (on an idle tick the last
-    ones): what the warm-up runs, and how the take-off's velocity was checked against the
-    logged duty (tests)."""
+    take-off's, ``flightlogs.takeoff.takeoff_feed_forward``; ``yaw`` rad), driving no
+    plant. Returns its (len(t), 4) uncapped commands, N per motor in quadlab's rotor order
+    (on an idle tick the last ones): what the warm-up runs, and how the take-off's
+    feed-forward was checked against the logged duty (tests)."""
     pos, vel = rec.estimate_position, rec.estimate_velocity
     cols = [
         _hold(rec.t, rec.position if pos is None else pos, t),
@@ -193,8 +193,8 @@ def _warm_up(
 ) -> int:
     """Run ``fc`` open loop (``open_loop``) from where the real controller began
     (``_controller_start``: on the ground, once the setpoints stream) over the log's
-    take-off phase (``feed_forward``: the take-off's, ``takeoff_feed_forward``): the controller's
-    integrators and filters then hold at the replay's start what the real controller's
+    take-off phase (``feed_forward``: the take-off's, ``takeoff_feed_forward``): the
+    controller's integrators and filters then hold at the replay's start what the real controller's
     held when the drone got airborne (the PID's height integral carries most of the hover
     thrust: started empty, a replay sags for seconds; started at the take-off phase rather
     than on the ground, its command at the airborne phase's start was 0.81-0.94 of the
@@ -261,6 +261,12 @@ def replay(
     air = rec.phase("airborne")
     if air is None:
         raise FlightLogError(f"{rec.source}: no airborne phase to replay")
+    if estimate_error is None:
+        estimate_error = rec.estimate_position is not None
+    elif estimate_error and rec.estimate_position is None:
+        raise FlightLogError(
+            f"{rec.source}: no on-board estimate: the estimate's error cannot be replayed"
+        )
     body = plant if vehicle is None else vehicle.body(plant)
     p = body.vector(np.ones(4))
     fc = FirmwareController(name, body.with_changes(mass=FIRMWARE_MASS))
@@ -285,12 +291,6 @@ def replay(
     ff = _hold(rec.t, ramp, t)
     vb = _hold(rec.t, rec.vbat, t) if rec.vbat is not None else np.full(len(t), 3.7)
     err = np.zeros((len(t), 13))
-    if estimate_error is None:
-        estimate_error = rec.estimate_position is not None
-    elif estimate_error and rec.estimate_position is None:
-        raise FlightLogError(
-            f"{rec.source}: no on-board estimate: the estimate's error cannot be replayed"
-        )
     if estimate_error:
         err[:, 0:3] = _hold(rec.t, rec.estimate_position - rec.position, t)
         if rec.estimate_velocity is not None:

@@ -6,8 +6,8 @@ A calibrated curve is the fleet's: one flight's drone makes more or less than it
 ``VehicleFile.thrust_spread`` (1.9 % on the shared training flights, a standard deviation:
 the battery, the motors' temperature, the propellers). Where the controller has headroom
 it makes up such a difference and the replay hardly moves: with the split's calibrated
-vehicle and the estimate error, 11 of the 13 held-out shared flights move by at most 5 mm
-over +-1 spread (their replays: 3.4 cm mean, 5.7 cm at most). Where a flight leans on its
+vehicle and the estimate error, 11 of the 13 held-out shared flights move by at most
+5.2 mm over +-1 spread (their replays: 3.4 cm mean, 5.7 cm at most). Where a flight leans on its
 ceiling, or its height loop rings near it (the PID fast trefoils), one per cent of thrust
 is 0.1 m/s^2 and the replay's error is the flight's own thrust on the day, which no curve
 fitted on other flights knows: the held-out PID fast trefoil replays 0.49 m off at -1
