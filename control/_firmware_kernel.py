@@ -302,10 +302,10 @@ def replay_ticks(
     tick after a null one), or the firmware's null setpoint (every word zero) where
     ``null[k]``, runs the controller (firmware tick ``first_tick + k``) on the state
     ``states[k]`` plus the logged estimate error ``err[k]`` (13,) on its computing ticks and
-    on the first, and turns its commands into thrust on the logged battery ``vbat[k]`` V through the drone's
-    ``cubic`` (c0..c3, N in motor volts) and freewheel drop ``freewheel`` (V;
-    ``battery_compensation.motor_stage``); ``rotor_max`` > 0 (N per motor) caps the duty
-    where the firmware's own drone reaches its rotors' full speed
+    on the first, and turns its commands into thrust on the logged battery ``vbat[k]`` V
+    through the drone's ``cubic`` (c0..c3, N in motor volts) and freewheel drop
+    ``freewheel`` (V; ``battery_compensation.motor_stage``); ``rotor_max`` > 0 (N per
+    motor) caps the duty where the firmware's own drone reaches its rotors' full speed
     (``battery_compensation.full_speed``), 0 at full duty; motor i then makes ``gain[i]``
     (4,) times that (the flight's motor trim, ``flightlogs.trim.motor_trim``: its speed,
     so its thrust and its drag torque). One RK4 step of dt (s) on the plant vector ``p``

@@ -27,7 +27,7 @@ import sys
 
 from quadlab.experiments.results import strict_json
 
-REPLAY_EVERY = 0.08
+REPLAY_TARGET = 0.08
 """m: the replay error the report counts flights within (the issue's per-flight target)."""
 
 
@@ -228,8 +228,8 @@ def _calibrate(args: argparse.Namespace) -> int:
             side = [
                 f"{name} {len(rep[key]['flights'])} flights {rep[key]['mean']:.3f} m mean, "
                 f"{rep[key]['max']:.3f} at most, "
-                f"{sum(v <= REPLAY_EVERY for v in rep[key]['flights'].values())} within "
-                f"{REPLAY_EVERY:g}"
+                f"{sum(v <= REPLAY_TARGET for v in rep[key]['flights'].values())} within "
+                f"{REPLAY_TARGET:g} m"
                 for key, name in (("train", "training"), ("held_out", "held out"))
                 if rep[key]["flights"]
             ]

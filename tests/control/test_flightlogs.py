@@ -382,9 +382,9 @@ def test_the_replay_sees_the_estimate_where_the_log_has_it(
     """The real controller flew on the on-board estimate, so a replay does by default where
     the log has one: with the split's thrust curve (no body fit) the held-out Mellinger
     slow trefoil replays 0.041 m off (+-0.004) by default, as with ``estimate_error=True``
-    exactly, and 0.048 m (+-0.004) on the true state. Without an estimate the default is the true state and insisting on the estimate
-    is an error naming the file; on the command line ``--true-state`` and
-    ``--estimate-error`` exclude each other (exit 2)."""
+    exactly, and 0.048 m (+-0.004) on the true state. Without an estimate the default is
+    the true state and insisting on the estimate is an error naming the file; on the
+    command line ``--true-state`` and ``--estimate-error`` exclude each other (exit 2)."""
     import dataclasses
 
     from quadlab.control.replay import replay
