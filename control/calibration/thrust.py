@@ -11,14 +11,29 @@ with F the firmware's cubic for the 2.1+ propellers (FIRMWARE_CUBIC), a_z the Vi
 differentiated twice (Savitzky-Golay, ``metrics``) and R33 the body z axis's vertical
 component. The flights use v between about 2.5 and 3.45 V only: over that range a free
 cubic's four coefficients are not identifiable apart (fitted freely its slope turns
-negative below 2.3 V) and fit the held-out flights no better (0.280 against 0.277 m/s^2
-mean RMSE; the scale alone: 0.381), so the fit keeps the firmware's shape and finds its
-scale alpha and offset beta, linear least squares over every training sample. F rises for
-every v, so alpha > 0 keeps the thrust rising with duty by construction. Only (alpha,
-beta) / m is identifiable from flights (a heavier drone with stronger motors flies the
-same): the vehicle file stores the mass stated for the drone (NanoBench's 27 g take-off
-weight by default) and c = m (alpha F + beta), and says so. The spread is a flight-level
-bootstrap (the samples of one flight are correlated, so flights are resampled).
+negative below 2.3 V), so the fit keeps the firmware's shape and finds its scale alpha and
+offset beta. F rises for every v, so alpha > 0 keeps the thrust rising with duty by
+construction.
+
+The slope alpha comes from the variation within each flight, the offset beta from all the
+samples at that slope (``_solve``). Fitted pooled, over every sample at once, the slope is
+flattened: the flights hover at different v (2.82-2.95 V on the shared flights, the lower
+on the lower batteries, an effect the firmware's v = vbat x duty leaves out), which pooled
+least squares reads as v changing at constant thrust. On the official split's training
+flights the pooled slope is 13.8 /kg x F and the within-flight one 17.7 (x 1.29). The
+flights' own dynamics side with the latter: on the fast trefoils the vertical
+acceleration's component at the pattern's 0.33-0.36 Hz is 1.33-1.83 times what the pooled
+curve predicts from the logged duty, and the held-out replays come 0.071 -> 0.061 m mean
+(the fast PID trefoil 0.226 -> 0.116 m). The pooled curve is the least-squares one for the
+acceptance check's per-sample formula (held out 0.268 against 0.298 m/s^2 mean RMSE), but
+it is not the drone's. With the freewheel drop (``fit_thrust(freewheel=True)``) the battery
+effect is in the model and the fit stays pooled.
+
+Only (alpha, beta) / m is identifiable from flights (a heavier drone with stronger motors
+flies the same): the vehicle file stores the mass stated for the drone (NanoBench's 27 g
+take-off weight by default) and c = m (alpha F + beta), and says so. The spread is a
+flight-level bootstrap (the samples of one flight are correlated, so flights are
+resampled).
 """
 
 from __future__ import annotations
@@ -151,14 +166,35 @@ class ThrustFit:
         return motor_volts(np.asarray(duty, dtype=float) / 65535.0, vbat, self.freewheel or 0.0)
 
 
-def _solve(parts: list[tuple], pick: np.ndarray | None = None, gauss_newton: bool = False):
-    """Least squares over the flights ``pick`` (default all) of ``parts`` (``_rows``):
-    (alpha, beta) / m, or with ``gauss_newton`` (alpha, beta, gamma) / m with gamma / alpha
-    the step of the freewheel drop."""
+def _pooled(
+    parts: list[tuple], pick: np.ndarray | None = None, gauss_newton: bool = False
+) -> np.ndarray:
+    """Least squares over the samples of the flights ``pick`` of ``parts`` (``_rows``)
+    pooled: (alpha, beta) / m, or with ``gauss_newton`` (alpha, beta, gamma) / m with gamma
+    / alpha the step of the freewheel drop (whose information is the flights' different
+    batteries, so it is pooled)."""
     pick = range(len(parts)) if pick is None else pick
     A = np.vstack([np.column_stack([parts[i][0], parts[i][4]]) for i in pick])
     b = np.concatenate([parts[i][1] for i in pick])
     return np.linalg.lstsq(A if gauss_newton else A[:, :2], b, rcond=None)[0]
+
+
+def _solve(parts: list[tuple], pick: np.ndarray | None = None) -> np.ndarray:
+    """(alpha, beta) / m over the flights ``pick`` (default all) of ``parts`` (``_rows``):
+    the slope alpha from the variation within each flight (each flight's rows less their
+    mean: the fixed-effects estimator of a_z + g = R33 (alpha sum F + 4 beta) + u_f with u_f
+    the flight's own thrust level), then the level beta by least squares over all the
+    samples at that slope (u_f = 0: the fleet's curve). Pooled, the flights' different
+    hover v (2.82-2.95 V on the shared flights, lower on lower batteries: the battery
+    effect that v = vbat x duty leaves out) reads as v changing at constant thrust and
+    flattens the slope (module docstring)."""
+    pick = range(len(parts)) if pick is None else pick
+    X = np.vstack([parts[i][0] - parts[i][0].mean(axis=0) for i in pick])
+    y = np.concatenate([parts[i][1] - parts[i][1].mean() for i in pick])
+    alpha = float(np.linalg.lstsq(X, y, rcond=None)[0][0])
+    col = np.concatenate([parts[i][0][:, 1] for i in pick])
+    rest = np.concatenate([parts[i][1] - alpha * parts[i][0][:, 0] for i in pick])
+    return np.array([alpha, float(col @ rest / (col @ col))])
 
 
 def _fit_freewheel(records: list[FlightRecord]) -> tuple[float, float]:
@@ -169,7 +205,7 @@ def _fit_freewheel(records: list[FlightRecord]) -> tuple[float, float]:
     vf = 0.0
     for _ in range(FREEWHEEL_STEPS):
         parts = [_rows(r, vf) for r in records]
-        k = _solve(parts, gauss_newton=True)
+        k = _pooled(parts, gauss_newton=True)
         step = float(k[2] / k[0]) if k[0] > 0 else 0.0
         new = min(max(vf + step, 0.0), MAX_FREEWHEEL)
         done = abs(new - vf) < FREEWHEEL_TOL
@@ -180,7 +216,7 @@ def _fit_freewheel(records: list[FlightRecord]) -> tuple[float, float]:
     rng = np.random.default_rng(1)
     steps = []
     for _ in range(BOOTSTRAP if len(parts) > 1 else 0):
-        k = _solve(parts, rng.integers(0, len(parts), len(parts)), gauss_newton=True)
+        k = _pooled(parts, rng.integers(0, len(parts), len(parts)), gauss_newton=True)
         steps.append(k[2] / k[0] if k[0] > 0 else np.nan)
     return vf, float(np.nanstd(steps)) if steps else float("nan")
 
@@ -202,10 +238,13 @@ def fit_thrust(
         raise FlightLogError(f"mass must be > 0 kg, got {mass}")
     vf, vf_std = _fit_freewheel(records) if freewheel else (None, float("nan"))
     parts = [_rows(r, vf or 0.0) for r in records]
-    k = _solve(parts)
+    # with the freewheel drop the battery effect is in the model, and the pooled fit is
+    # not confounded by it (``_solve``)
+    solve = _solve if vf is None else _pooled
+    k = solve(parts)
     rng = np.random.default_rng(0)
     boots = [
-        _solve(parts, rng.integers(0, len(parts), len(parts)))
+        solve(parts, rng.integers(0, len(parts), len(parts)))
         for _ in range(BOOTSTRAP if len(parts) > 1 else 0)
     ]
     std = np.std(boots, axis=0) if boots else np.full(2, np.nan)

@@ -174,12 +174,12 @@ def test_flights_without_what_the_fit_needs_are_named():
 def test_the_shared_flights_give_a_short_motor_lag_and_more_drag_that_carry_over(
     flight_log, tmp_path, capsys
 ):
-    """On the official split's training flights: the motor lag 28.8 +- 5.1 ms (the default
+    """On the official split's training flights: the motor lag 32.8 +- 5.8 ms (the default
     body's 72 ms is outside), rotor drag 1.55 +- 0.05 times the default (the replay
-    refinement found 1.56 by simulation error) and the rotor drag's moment arm, 2.42 +-
-    0.04 cm above the centre of mass. The held-out flights' horizontal body-frame force
+    refinement found 1.56 by simulation error) and the rotor drag's moment arm, 3.12 +-
+    0.05 cm above the centre of mass. The held-out flights' horizontal body-frame force
     RMSE drops from 0.234 to 0.134 m/s^2 with the fitted drag (bounds: a third lower at
-    least), their slow roll and pitch torque's from 0.125 to 0.045 mN m with the height
+    least), their slow roll and pitch torque's from 0.161 to 0.059 mN m with the height
     (bound: half), and all three land in the vehicle file, which the replay then flies
     (``VehicleFile.body``)."""
     from quadlab.control.calibration import read_vehicle
@@ -191,12 +191,12 @@ def test_the_shared_flights_give_a_short_motor_lag_and_more_drag_that_carry_over
     args = ["calibrate", *map(str, train), "--holdout", *map(str, test), "--out", str(out)]
     assert main([*args, "--no-tracking", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)["body"]
-    assert doc["motor_time_constant"] == pytest.approx(0.0288, abs=0.003)
+    assert doc["motor_time_constant"] == pytest.approx(0.0328, abs=0.003)
     assert doc["rotor_drag_scale"] == pytest.approx(1.55, abs=0.05)
     assert doc["motor_time_constant"] + 3 * doc["motor_time_constant_std"] < 0.072
     held = doc["held_out"]
     assert held["drag_mean"] <= held["no_drag_mean"] * 2 / 3
-    assert doc["rotor_height"] == pytest.approx(0.0242, abs=0.0015)
+    assert doc["rotor_height"] == pytest.approx(0.0312, abs=0.0015)
     assert 0 < doc["rotor_height_std"] < 0.003
     assert held["moment_mean"] <= held["no_moment_mean"] / 2
     veh = read_vehicle(out)

@@ -200,12 +200,14 @@ def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_o
     """The equation-error fit on the split's training side, judged on the held-out side by
     the acceptance check's formulas: vertical acceleration from duty and battery through
     thrust_cubic and mass alone, and the hover duty at the logged voltage. Measured on the 13
-    held-out flights: 0.268 m/s^2 mean, 0.596 max (pid_B9_trefoil_fast_rep2; the other 12
-    <= 0.43); hover duty within 4.0 % on the 9 with hover samples (8 within 3 %). Bounds:
-    the mean 0.30 and the worst 0.65 m/s^2, hover 5 % (the issue's 0.5 m/s^2 and 3 % are
-    not met on every flight: a motor lag or delay in the fit does not close it, 0.268 ->
-    0.265 at best). The drone gets about 0.37 of the firmware model's thrust per command at
-    the stated 27 g, plus an offset."""
+    held-out flights: 0.298 m/s^2 mean, 0.616 max (pid_B9_trefoil_fast_rep2, then
+    pid_B9_trefoil_medium_rep2 at 0.541, the other 11 <= 0.36); hover duty within 4.0 % on
+    the 9 with hover samples (8 within 3 %). Bounds: the mean 0.32 and the worst 0.65
+    m/s^2, hover 5 % (the issue's 0.5 m/s^2 and 3 % are not met on every flight: no single
+    cubic in vbat x duty meets them on the shared flights, README). The drone gets about
+    0.48 of the firmware model's slope per command at the stated 27 g, plus an offset: the
+    slope from the variation within each flight (the pooled fit's 0.37 is flattened by the
+    flights' different batteries, ``calibration.thrust._solve``)."""
     train, test = split(flight_log(NB + "B2_circle_fast_rep1.csv.gz").parent)
     out = tmp_path / "vehicle.json"
     args = ["calibrate", *map(str, train), "--holdout", *map(str, test), "--out", str(out)]
@@ -214,17 +216,47 @@ def test_the_thrust_curve_fitted_on_the_training_flights_predicts_the_held_out_o
     doc = json.loads(capsys.readouterr().out)
     assert len(doc["left_out"]) == 2  # the two logs that never took off, named
     res = doc["residuals"]
-    assert res["held_out"]["mean"] <= 0.30 and res["held_out"]["max"] <= 0.65
+    assert res["held_out"]["mean"] <= 0.32 and res["held_out"]["max"] <= 0.65
     hover = [v for v in res["hover_rel_held_out"].values() if v is not None]  # nan: no hover
     assert len(hover) >= 9 and max(abs(v) for v in hover) <= 0.05
-    assert 0.30 <= doc["thrust_ratio"] <= 0.45
+    assert 0.42 <= doc["thrust_ratio"] <= 0.54
     assert doc["mass"] == 0.027 and "not fitted" in doc["identifiable"]
-    # the file reads back, and at its battery range the drone has less than the 0.48 N
-    # ceiling the firmware loops plan against
+    # the file reads back, and at 3.5-3.8 V (the batteries the drone flew on, the issue's
+    # figure) it has less than the 0.48 N ceiling the firmware loops plan against: 0.38-0.46
+    # N; on a full battery at rest (3.88 V, the range's top) the curve gives 0.483
     from quadlab.control.calibration import read_vehicle
 
     veh = read_vehicle(out)
-    assert veh.max_thrust(veh.battery_range[0]) < veh.max_thrust(veh.battery_range[1]) < 0.48
+    assert veh.max_thrust(veh.battery_range[0]) < veh.max_thrust(3.5) < veh.max_thrust(3.8)
+    assert veh.max_thrust(3.8) < 0.48 < veh.max_thrust(veh.battery_range[1]) + 0.01
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_thrust_slope_comes_from_within_each_flight(seed):
+    """Synthetic flights on a known curve (a_z + g = alpha x + beta with x the fit's first
+    column, 15 /kg and 1.0 N/kg, samples with 0.2 m/s^2 noise), each with its own thrust
+    level u_f that rises as its hover x falls, as the shared flights' batteries do: the
+    fit's slope is alpha within 2 %, where pooled least squares over the samples lands
+    below 0.8 alpha; on flights without a level of their own the two agree within 1 %."""
+    from quadlab.control.calibration.thrust import _pooled, _solve
+
+    rng = np.random.default_rng(seed)
+    alpha, beta = 15.0, 1.0
+    for spread, pooled_below in ((0.04, 0.8), (0.0, None)):
+        parts = []
+        for _ in range(12):
+            hover = 0.62 + rng.uniform(-0.03, 0.03)  # the flight's hover x (sum F, N)
+            level = -spread / 0.03 * (hover - 0.62) * 9.81 * 0.8  # u_f, m/s^2
+            x = hover + 0.02 * np.sin(np.linspace(0, 40, 1500) + rng.uniform(0, 6))
+            b = alpha * x + 4 * beta + level + rng.normal(0, 0.2, x.size)
+            A = np.column_stack([x, np.full(x.size, 4.0)])
+            parts.append((A, b, None, None, np.zeros(x.size)))
+        within, pooled = _solve(parts)[0], _pooled(parts)[0]
+        assert within == pytest.approx(alpha, rel=0.02)
+        if pooled_below is None:
+            assert pooled == pytest.approx(within, rel=0.01)
+        else:
+            assert pooled < pooled_below * alpha
 
 
 @pytest.mark.parametrize(

@@ -43,11 +43,11 @@ def test_the_trim_is_the_take_offs_end_and_nothing_else(flight_log):
 
 def test_the_take_offs_trim_is_the_flights_and_caps_what_the_drone_made(split_records, calibrated):
     """On the 35 shared flights, the trim read off the take-off gives the airborne phase's
-    within 2.1 % (median of each flight's largest motor difference; at most 6.2 %). Where a
+    within 2.7 % (median of each flight's largest motor difference; at most 7.8 %). Where a
     motor sat at full duty (7 flights, 30 samples or more), the real drone's collective
-    thrust (motion capture) was 0.89-0.97 of four motors at full duty through the curve
-    and 0.98-1.03 of four times its weakest motor's: the trim caps it. Bounds: 3 % and 8 %;
-    [0.85, 0.98] and [0.96, 1.05]. The held-out ramp's weakest motor, M4, makes 0.858 of
+    thrust (motion capture) was 0.85-0.94 of four motors at full duty through the curve
+    and 0.96-1.04 of four times its weakest motor's: the trim caps it. Bounds: 3 % and 9 %;
+    [0.83, 0.97] and [0.95, 1.05]. The held-out ramp's weakest motor, M4, makes 0.823 of
     the four's mean (+-0.01), and its duty is 1.123 of theirs."""
     from quadlab.control.flightlogs.metrics import tilt_cosine, vertical_acceleration
     from quadlab.control.vehicle import GRAVITY
@@ -65,25 +65,25 @@ def test_the_take_offs_trim_is_the_flights_and_caps_what_the_drone_made(split_re
             ceiling = 4.0 * calibrated.thrust(rec.vbat)
             plain.append(np.median(real[full] / ceiling[full]))
             trimmed.append(np.median(real[full] / (ceiling[full] * k.min())))
-    assert len(devs) == 35 and np.median(devs) <= 0.03 and max(devs) <= 0.08
+    assert len(devs) == 35 and np.median(devs) <= 0.03 and max(devs) <= 0.09
     assert len(plain) >= 6
-    assert 0.85 <= min(plain) and max(plain) <= 0.98, plain
-    assert 0.96 <= min(trimmed) and max(trimmed) <= 1.05, trimmed
+    assert 0.83 <= min(plain) and max(plain) <= 0.97, plain
+    assert 0.95 <= min(trimmed) and max(trimmed) <= 1.05, trimmed
     ramp = next(r for r in split_records[1] if "linear_ramp" in str(r.source))
     k = motor_trim(ramp, curve)
-    assert int(np.argmin(k)) == 3 and k[3] == pytest.approx(0.858, abs=0.01)
+    assert int(np.argmin(k)) == 3 and k[3] == pytest.approx(0.823, abs=0.01)
     assert duty_balance(ramp)[3] == pytest.approx(1.123, abs=0.01)
 
 
 def test_the_calibration_keeps_the_worst_trim_and_the_set_flies_it(split_records, calibrated):
-    """The training flights' worst weakest motor is 11.6 % short (+-1 %, B9's trefoil); the
+    """The training flights' worst weakest motor is 14.4 % short (+-1 %, B9's trefoil); the
     vehicle file keeps it, with each flight's trim in its residuals, and the scenario set
     takes it (``scenario_spreads``)."""
     from quadlab.control.calibration.trim import fit_motor_trim, with_motor_trim
 
     fit = fit_motor_trim(split_records[0], calibrated)
     assert len(fit.trims) == len(split_records[0])
-    assert fit.worst == pytest.approx(0.116, abs=0.01)
+    assert fit.worst == pytest.approx(0.144, abs=0.01)
     assert min(fit.trims[n][3] for n in fit.trims if n.startswith("B9_trefoil")) < 0.9
     veh = with_motor_trim(calibrated, split_records[0])
     assert veh.scenario_spreads()["motor_trim"] == fit.worst
@@ -133,14 +133,14 @@ def test_the_log_and_replay_commands_say_the_trim(
         doc = json.loads(capsys.readouterr().out)
         figures[doc["trim"]] = doc["position_rmse_m"]
         if doc["trim"]:
-            assert doc["motor_trim"][3] == pytest.approx(0.858, abs=0.01)
+            assert doc["motor_trim"][3] == pytest.approx(0.823, abs=0.01)
     assert figures[True] >= 2.0 * figures[False]
 
 
 def test_the_firmware_loops_fly_a_weak_motor_within_a_centimetre_of_the_nominal(firmware):
-    """Lab leg at 1 m/s, the firmware's loops with the NanoBench drone's worst trim (11.6 %):
+    """Lab leg at 1 m/s, the firmware's loops with the NanoBench drone's worst trim (14.4 %):
     every scenario keeps 0.25 m and reaches the goal, and the weak motor costs onboard
-    Mellinger 2.3 mm of clearance and the offboard report controller 4.6 mm against their
+    Mellinger 2.8 mm of clearance and the offboard report controller 5.5 mm against their
     nominal flights (the attitude integrators take up its torque). Bound: 1 cm."""
     from quadlab.control.scenarios import certify
     from quadlab.experiments.pipeline import make_trajectory
@@ -149,13 +149,13 @@ def test_the_firmware_loops_fly_a_weak_motor_within_a_centimetre_of_the_nominal(
     w = load_world("lab_maze_1")
     traj = make_trajectory(w, "constant-velocity", speed=1.0).trajectory
     spec = ScenarioSpec(
-        setups=("onboard:mellinger", "offboard:report"), samples=0, motor_trim=0.116
+        setups=("onboard:mellinger", "offboard:report"), samples=0, motor_trim=0.144
     )
     cert = certify(traj, w, spec)
     assert cert.flight_ready
     for setup in spec.setups:
         mine = [r for r in cert.results if r.scenario.setup == setup]
         nominal = next(r for r in mine if r.scenario == Scenario(setup, rate=max(spec.rates)))
-        weak = next(r for r in mine if r.scenario.motor_trim == 0.116)
+        weak = next(r for r in mine if r.scenario.motor_trim == 0.144)
         assert weak.reached_goal and weak.keeps(0.25)
         assert abs(weak.min_clearance - nominal.min_clearance) <= 0.01
