@@ -5,10 +5,10 @@ weakest motor over the calibration's flights.
 The trim is the flight's, not the drone's: the NanoBench drone's changes between its
 sessions (a propeller or the battery moved), so one value per drone cannot be fitted; the
 set flies the worst the flights showed. On the official split's training flights the
-weakest motor made 0.88-0.99 of the four's mean (the largest shortfall 11.6 %, B9's
-trefoil), the held-out ramp's 0.86. Where a motor sat at full duty (7 of the 35 flights),
-the real drone made 0.89-0.97 of four motors at full duty through the curve, and
-0.98-1.03 of the weakest's full duty times four: the trim is what caps it.
+weakest motor made 0.86-0.98 of the four's mean (the largest shortfall 14.4 %, B9's
+trefoil), the held-out ramp's 0.82. Where a motor sat at full duty (7 of the 35 flights),
+the real drone made 0.85-0.94 of four motors at full duty through the curve, and
+0.96-1.04 of the weakest's full duty times four: the trim is what caps it.
 """
 
 from __future__ import annotations
