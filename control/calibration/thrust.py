@@ -334,7 +334,8 @@ def to_vehicle_file(fit: ThrustFit, held_out: list[FlightRecord] | None = None):
             f"{fit.scale[1] * fit.mass * 1e3:.1f} mN per motor, fitted over v = "
             f"{fit.v_range[0]:.2f}-{fit.v_range[1]:.2f} V"
             + (
-                ""
+                " (the scale from the variation within each flight, the offset from all the "
+                "samples: each flight's own thrust level is left out)"
                 if fit.freewheel is None
                 else f" of motor voltage (vbat x duty less a {fit.freewheel:.3f} V freewheel drop)"
             )
