@@ -13,10 +13,12 @@ hand-back from streamed setpoints to the high-level commander), the controller g
 setpoint over that span, as the real one did, and the next logged setpoint after it. The
 plant starts from the logged position, velocity, attitude and body rates, its rotors at the
 speeds the logged duty gives (``_start_rotor_speeds``), and is never reset to or blended
-with the log. Optionally (``trim``) its motors make the flight's motor trim
-(``flightlogs.trim``). With a calibrated vehicle (``calibration.VehicleFile``) the
-firmware's commands become this drone's thrust through the firmware's motor stage (battery
-compensation, then the cap at full duty) at the logged battery voltage
+with the log. Its centre of mass sits where the take-off's duty imbalance puts it
+(``com_offset``, ``flightlogs.trim.balance_offset``: 0.2-2 mm on the shared flights), or
+(``trim``) its motors make the flight's motor trim instead (``flightlogs.trim``). With a
+calibrated vehicle (``calibration.VehicleFile``) the firmware's commands become this
+drone's thrust through the firmware's motor stage (battery compensation, then the cap at
+full duty) at the logged battery voltage
 (``VehicleFile.rotor_thrust``); without one, through the same stage and the firmware's own
 curve (the drone the firmware believes: 65535 = 0.12 N while no motor is capped).
 
@@ -40,7 +42,7 @@ from quadlab.control.errors import FlightLogError
 from quadlab.control.firmware import FIRMWARE_RATE, ROTOR_MOTORS, FirmwareController
 from quadlab.control.flightlogs.record import FlightRecord
 from quadlab.control.flightlogs.takeoff import takeoff_feed_forward
-from quadlab.control.flightlogs.trim import motor_trim
+from quadlab.control.flightlogs.trim import balance_offset, motor_trim
 from quadlab.control.vehicle import CRAZYFLIE, VehicleParams
 
 FIRMWARE_MASS = 0.029
@@ -58,8 +60,10 @@ class ReplayResult:
     """A replay: times t (M,) s on the log's clock, simulated states (M, 17), the rotor
     thrusts (M, 4) N, the replay window (start, end) s, the comparison figures, whether
     the flight diverged (stopped early), the motor trim it flew (M1..M4,
-    ``flightlogs.trim.motor_trim``; None without ``trim`` or where the log cannot say), and
-    whether the controller saw the logged estimate's error."""
+    ``flightlogs.trim.motor_trim``; None without ``trim`` or where the log cannot say),
+    whether the controller saw the logged estimate's error, and the centre of mass's offset
+    it flew ((x, y) m, ``flightlogs.trim.balance_offset``; None without ``com_offset``, with
+    ``trim`` or where the log cannot say)."""
 
     t: np.ndarray
     states: np.ndarray
@@ -71,6 +75,7 @@ class ReplayResult:
     wall_time: float = 0.0
     motor_trim: tuple[float, float, float, float] | None = None
     estimate_error: bool = False
+    com_offset: tuple[float, float] | None = None
 
     def table(self) -> tuple[list[str], np.ndarray]:
         """(columns, rows) for the replay CSV: t, x, y, z, vx, vy, vz, then the attitude
@@ -127,6 +132,15 @@ def _trim(rec: FlightRecord, vehicle: Any) -> np.ndarray | None:
     """(4,) the flight's motor trim (``flightlogs.trim.motor_trim``, through the drone's
     curve) in the log's motor order (M1..M4), or None where the log cannot say."""
     return motor_trim(rec, None if vehicle is None else vehicle.duty_thrust)
+
+
+def _com(rec: FlightRecord, vehicle: Any, body: VehicleParams) -> np.ndarray | None:
+    """(2,) m, the centre of mass's offset the flight's take-off shows
+    (``flightlogs.trim.balance_offset``, through the drone's curve, ``body``'s rotors), or
+    None where the log cannot say."""
+    r = np.empty((4, 2))
+    r[list(ROTOR_MOTORS)] = body.rotor_positions[:, :2]  # rotor i drives motor ROTOR_MOTORS[i]
+    return balance_offset(rec, r, None if vehicle is None else vehicle.duty_thrust)
 
 
 def _controller_start(rec: FlightRecord, start: float) -> float:
@@ -221,6 +235,7 @@ def replay(
     warm_up: bool = True,
     trim: bool = False,
     duration: float | None = None,
+    com_offset: bool = True,
 ) -> ReplayResult:
     """Replay ``rec`` (see the module's docstring).
 
@@ -244,6 +259,14 @@ def replay(
             says. Opt-in: on the shared flights it makes the replays that reach full duty
             worse (README), the curve being 2-3 % short there.
         duration: s, replay only this much of the airborne phase (default all of it).
+        com_offset: (without ``trim``) the plant's centre of mass sits off the rotors'
+            centre where the take-off's duty imbalance puts it
+            (``flightlogs.trim.balance_offset``, read before the replay's window, as the
+            warm-up is): the torque the real controller's attitude integrators held at the
+            start, so the replay does not start with a kick. The default: on the split's
+            flights it takes the training replays from 0.041 to 0.039 m mean and the
+            held-out ones from 0.061 to 0.060 m, where the trim's reading makes the flights
+            at full duty worse.
 
     Raises:
         FlightLogError: the log lacks what a replay needs (named), names no controller, or
@@ -268,7 +291,8 @@ def replay(
             f"{rec.source}: no on-board estimate: the estimate's error cannot be replayed"
         )
     body = plant if vehicle is None else vehicle.body(plant)
-    p = body.vector(np.ones(4))
+    com = _com(rec, vehicle, body) if com_offset and not trim else None
+    p = body.vector(np.ones(4), com_offset=com)
     fc = FirmwareController(name, body.with_changes(mass=FIRMWARE_MASS))
     dt = 1.0 / FIRMWARE_RATE
     span = air.end - air.start if duration is None else min(duration, air.end - air.start)
@@ -330,6 +354,7 @@ def replay(
         time.perf_counter() - t0w,
         None if k is None else (float(k[0]), float(k[1]), float(k[2]), float(k[3])),
         bool(estimate_error),
+        None if com is None else (float(com[0]), float(com[1])),
     )
 
 

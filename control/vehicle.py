@@ -247,9 +247,24 @@ class VehicleParams:
         """A copy with some fields changed (e.g. a mass error)."""
         return VehicleParams(**{**asdict(self), **changes})
 
-    def vector(self, thrust_scale: np.ndarray | None = None) -> np.ndarray:
-        """The flat float64 layout the compiled dynamics use (see control._kernels)."""
+    def vector(
+        self, thrust_scale: np.ndarray | None = None, com_offset: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The flat float64 layout the compiled dynamics use (see control._kernels), the
+        rotors' thrust times ``thrust_scale`` (4,) and, with ``com_offset`` (2,) m, the
+        centre of mass that far off the rotors' centre along body x and y (the rotors'
+        positions the dynamics use shift by minus it; the controllers, like the real
+        drone's, do not know it)."""
         s = np.ones(4) if thrust_scale is None else np.asarray(thrust_scale, dtype=float)
+        r = self.rotor_positions
+        if com_offset is not None:
+            c = np.asarray(com_offset, dtype=float)
+            if c.shape != (2,) or not np.all(np.isfinite(c)) or np.hypot(*c) >= self.arm:
+                raise ControlError(
+                    f"vehicle {self.name}: com_offset {com_offset!r}: expected (x, y) m "
+                    f"inside the arm ({self.arm} m)"
+                )
+            r = r - np.array([c[0], c[1], 0.0])
         drag = 1.0 if self.drag else 0.0
         return np.concatenate(
             [
@@ -257,7 +272,7 @@ class VehicleParams:
                 [self.motor_time_constant, self.rotor_speed_min, self.rotor_speed_max],
                 np.asarray(self.body_drag) * drag,
                 [self.rotor_drag[0] * drag, self.rotor_drag[2] * drag],
-                self.rotor_positions.ravel(),
+                r.ravel(),
                 np.asarray(self.rotor_directions, dtype=float),
                 s,
             ]

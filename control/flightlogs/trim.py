@@ -3,7 +3,10 @@ the others, read off the end of its take-off (``motor_trim``).
 
 A Crazyflie in level flight needs the same thrust of every motor, so a motor that needs
 more duty than the others makes less per duty: a worn or chipped propeller, a motor
-running hot; a battery off the centre of mass looks the same and is not told apart. The
+running hot. A battery off the centre of mass looks the same in level flight, and
+``balance_offset`` gives that reading: the motors equal, the centre of mass where the four
+thrusts balance (what a replay flies by default, ``control.replay``; the two part at full
+duty, where a trim takes the weak motor's whole share off the ceiling). The
 NanoBench drone's trim changes between its sessions: its weakest motor (M4 on 25 of the 35
 flights, M1 on 9) makes 0.86-0.99 of the four's mean, M4 0.86-1.06 and M1 0.91-1.17
 (through the split's training curve), and within a flight the airborne phase's trim stays
@@ -89,3 +92,35 @@ def motor_trim(
     if not np.all(mean > 0.0):
         return None
     return mean.mean() / mean
+
+
+def balance_offset(
+    rec: FlightRecord,
+    positions: np.ndarray,
+    thrust: Thrust | None = None,
+    window: float = TRIM_WINDOW,
+) -> np.ndarray | None:
+    """(2,) m: the take-off's duty imbalance read as the centre of mass off the rotors'
+    centre rather than as a motor trim (``motor_trim``): the point the four motors'
+    thrusts over the last ``window`` s of the take-off phase (through the drone's curve,
+    the motors equal) balance about, sum_i r_i F_i / sum_i F_i with ``positions`` (4, 2) m
+    the rotor hubs' body x, y in the log's motor order (M1..M4). Level, the two readings
+    fly the same; at full duty a trim takes the weak motor's share off the ceiling, an
+    offset only what its torque needs. On the shared flights it is 0.2-2 mm. None where
+    ``motor_trim`` would be.
+
+    Raises:
+        FlightLogError: ``window`` is not a positive number of seconds, or ``positions`` is
+            not (4, 2).
+    """
+    r = np.asarray(positions, dtype=float)
+    if r.shape != (4, 2):
+        raise FlightLogError(f"rotor positions of shape {r.shape}: expected (4, 2) m")
+    got = _takeoff_end(rec, window)
+    if got is None:
+        return None
+    duty, vb = got
+    f = np.mean((thrust or firmware_thrust)(duty, vb[:, None]), axis=0)
+    if not np.all(f > 0.0):
+        return None
+    return (r * f[:, None]).sum(axis=0) / f.sum()

@@ -1,5 +1,5 @@
 """``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error |
---true-state] [--trim] [--thrust-envelope] [--csv SIM.csv] [--plot P.png] [--json]``: a
+--true-state] [--trim | --no-com-offset] [--thrust-envelope] [--csv SIM.csv] [--plot P.png] [--json]``: a
 recorded flight's setpoints flown again by the firmware's controller on quadlab's plant, and
 the simulation against the real flight (``control.replay``; the envelope over the vehicle's
 thrust spread: ``control.replay_envelope``)."""
@@ -54,11 +54,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         "on the logged states from where the real one began, on the ground once the "
         "setpoints stream, over the take-off, so its integrators start as the real one's did)",
     )
-    p.add_argument(
+    balance = p.add_mutually_exclusive_group()
+    balance.add_argument(
         "--trim",
         action="store_true",
         help="the plant's motors make the flight's motor trim (read off its take-off: "
         "quadlab log shows it), so they reach full duty where the real ones did",
+    )
+    balance.add_argument(
+        "--no-com-offset",
+        action="store_true",
+        help="put the plant's centre of mass at the rotors' centre (by default it sits "
+        "where the take-off's duty imbalance puts it, 0.2-2 mm off on the shared flights)",
     )
     p.add_argument(
         "--thrust-envelope",
@@ -101,6 +108,7 @@ def _replay(args: argparse.Namespace) -> int:
         "estimate_error": args.estimate_error,
         "warm_up": not args.no_warm_up,
         "trim": args.trim,
+        "com_offset": not args.no_com_offset,
     }
     res = replay(rec, vehicle=vehicle, **opts)
     env = None
@@ -120,6 +128,7 @@ def _replay(args: argparse.Namespace) -> int:
         "estimate_error": res.estimate_error,
         "trim": args.trim,
         "motor_trim": None if res.motor_trim is None else list(res.motor_trim),
+        "com_offset_m": None if res.com_offset is None else list(res.com_offset),
         **m,
         "thrust_envelope": None if env is None else env.as_dict(),
         "replay_wall_time_s": res.wall_time,
@@ -140,6 +149,9 @@ def _replay(args: argparse.Namespace) -> int:
             if res.estimate_error
             else "the controller saw the true state"
         )
+        if res.com_offset is not None:
+            cx, cy = (1e3 * c for c in res.com_offset)
+            print(f"the centre of mass {cx:.2f}, {cy:.2f} mm (x, y) off the rotors' centre")
         if m["full_duty_s"]:
             print(f"the real flight had a motor at full duty for {m['full_duty_s']:.2f} s")
         if env is not None:

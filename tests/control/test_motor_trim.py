@@ -14,7 +14,7 @@ import pytest
 from quadlab.control.errors import ControlError, FlightLogError
 from quadlab.control.flightlogs import read_log
 from quadlab.control.flightlogs.record import Phase
-from quadlab.control.flightlogs.trim import duty_balance, motor_trim
+from quadlab.control.flightlogs.trim import balance_offset, duty_balance, motor_trim
 from quadlab.control.scenarios import Scenario, ScenarioSpec, trim_scales
 from quadlab.control.vehicle import CRAZYFLIE
 from quadlab.experiments.cli import main
@@ -39,6 +39,64 @@ def test_the_trim_is_the_take_offs_end_and_nothing_else(flight_log):
     assert motor_trim(dataclasses.replace(rec, phases=())) is None
     with pytest.raises(FlightLogError, match="motor trim window 0"):
         motor_trim(rec, window=0)
+
+
+def test_the_balance_offset_is_the_take_offs_thrust_centroid(flight_log):
+    """The same take-off read as a centre-of-mass offset: through a curve equal to the
+    duty, the point the four thrusts balance about, sum r_i d_i / sum d_i, exactly
+    (1e-12); None where the trim would be; rotor positions of the wrong shape named."""
+    rec = read_log(flight_log(RAMP))
+    take = rec.phase("takeoff")
+    duty = np.full((len(rec.t), 4), 60000.0)
+    end = (rec.t > take.end - 0.3) & (rec.t <= take.end)
+    d = np.array([10000.0, 20000.0, 30000.0, 40000.0])
+    duty[end] = d
+    rec = dataclasses.replace(rec, duty=duty)
+    r = np.array([[0.03, -0.03], [-0.03, -0.03], [-0.03, 0.03], [0.03, 0.03]])
+    c = balance_offset(rec, r, lambda duty, vb: duty)
+    np.testing.assert_allclose(c, (r * d[:, None]).sum(axis=0) / d.sum(), rtol=1e-12)
+    assert balance_offset(dataclasses.replace(rec, duty=None), r) is None
+    with pytest.raises(FlightLogError, match=r"rotor positions of shape \(4, 3\)"):
+        balance_offset(rec, np.zeros((4, 3)))
+
+
+def test_the_plant_flies_the_offset_the_controllers_do_not_see():
+    """``VehicleParams.vector(com_offset=c)``: the dynamics' rotor positions move by -c
+    (exactly), the rest of the layout stays, the mixer a controller builds from the
+    vehicle itself does not change, and an offset outside the arm is named."""
+    v = CRAZYFLIE.vector()
+    w = CRAZYFLIE.vector(com_offset=np.array([0.002, -0.001]))
+    shift = (w - v)[15:27].reshape(4, 3)
+    np.testing.assert_allclose(shift, np.tile([-0.002, 0.001, 0.0], (4, 1)), atol=1e-15)
+    assert np.array_equal(np.delete(w, range(15, 27)), np.delete(v, range(15, 27)))
+    with pytest.raises(ControlError, match="com_offset"):
+        CRAZYFLIE.vector(com_offset=np.array([CRAZYFLIE.arm, 0.0]))
+
+
+def test_the_offset_takes_the_kick_out_of_a_pid_replay(firmware, flight_log, calibrated):
+    """B8_star_slow_rep1 (held out, PID, warmed up from the ground): the warm-up's attitude
+    integrators hold the torque of the drone's imbalance; on a balanced plant that torque
+    kicked the replay's start. On the split's training curve (the default body), with the
+    take-off's offset (1.6, 0.8 mm) the first 0.3 s' roll/pitch rate peaks at 20 deg/s
+    against 76 without, the first 1.5 s' position error at 4.4 against 10.0 cm, and the
+    whole replay is 3.0 against 3.2 cm off (with the body fit too: 17 against 56 deg/s, 3.9
+    against 9.0 cm). Bounds: 25 and 45 deg/s, 5.5 and 8 cm, no worse over the flight."""
+    from quadlab.control.replay import replay
+
+    rec = read_log(flight_log("nanobench/B8_star_slow_rep1.csv.gz"))
+    figures = {}
+    for com in (True, False):
+        res = replay(rec, vehicle=calibrated, com_offset=com)
+        t = res.t - res.t[0]
+        real = np.column_stack([np.interp(res.t, rec.t, rec.position[:, i]) for i in range(3)])
+        early = np.linalg.norm(res.states[:, :3] - real, axis=1)[t < 1.5].max()
+        kick = np.degrees(np.abs(res.states[t < 0.3, 10:12]).max())
+        figures[com] = (kick, early, res.metrics["position_rmse_m"], res.com_offset)
+    assert figures[True][3] is not None and figures[False][3] is None
+    assert 0.0005 < np.hypot(*figures[True][3]) < 0.003
+    assert figures[True][0] <= 25.0 and figures[False][0] >= 45.0, figures
+    assert figures[True][1] <= 0.055 and figures[False][1] >= 0.08, figures
+    assert figures[True][2] <= figures[False][2], figures
 
 
 def test_the_take_offs_trim_is_the_flights_and_caps_what_the_drone_made(split_records, calibrated):

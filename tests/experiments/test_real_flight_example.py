@@ -13,10 +13,10 @@ def test_log_calibrate_replay_certify(firmware, flight_log):
     """Measured: 0.479 of the firmware's thrust slope per command, held-out az RMSE 0.298
     m/s^2, motor lag 32.8 ms, rotor drag x1.55 and the rotors 3.12 cm above the centre of
     mass (the body fit), tracking scale 1.22 (the fast helix; the held-out ramp not
-    covered), replay 0.035 m (the controller seeing the logged estimate's error, the
-    replay's default; 0.065 m on the true state), lab_maze_1 flight-ready in 2.12 s on
-    3.88 V with the calibration's +-4.9 % thrust range and that scale; bounds as in the
-    tests of each step."""
+    covered), replay 0.033 m (the controller seeing the logged estimate's error and the
+    centre of mass's offset, the replay's defaults; 0.065 m on the true state),
+    lab_maze_1 flight-ready in 2.13 s on 3.88 V with the calibration's +-4.9 % thrust
+    range and that scale; bounds as in the tests of each step."""
     from quadlab.experiments.scripts.real_flight_example import FLIGHT, run
 
     folder = flight_log("nanobench/" + FLIGHT).parent
