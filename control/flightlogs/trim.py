@@ -50,6 +50,18 @@ def _takeoff_end(rec: FlightRecord, window: float) -> tuple[np.ndarray, np.ndarr
     return (duty[ok], vb[ok]) if np.any(ok) else None
 
 
+def _takeoff_thrust(rec: FlightRecord, thrust: Thrust | None, window: float) -> np.ndarray | None:
+    """(4,) N: each motor's mean thrust over the last ``window`` s of the take-off phase
+    through ``thrust`` (default ``firmware_thrust``), M1..M4; None where ``_takeoff_end``
+    finds no samples or a motor makes none."""
+    got = _takeoff_end(rec, window)
+    if got is None:
+        return None
+    duty, vb = got
+    mean = np.mean((thrust or firmware_thrust)(duty, vb[:, None]), axis=0)
+    return mean if np.all(mean > 0.0) else None
+
+
 def duty_balance(rec: FlightRecord, window: float = TRIM_WINDOW) -> np.ndarray | None:
     """(4,) each motor's mean duty over the last ``window`` s of the take-off phase against
     the four's mean, in the log's motor order (M1..M4): the trim as the log shows it,
@@ -84,14 +96,8 @@ def motor_trim(
     Raises:
         FlightLogError: ``window`` is not a positive number of seconds.
     """
-    got = _takeoff_end(rec, window)
-    if got is None:
-        return None
-    duty, vb = got
-    mean = np.mean((thrust or firmware_thrust)(duty, vb[:, None]), axis=0)
-    if not np.all(mean > 0.0):
-        return None
-    return mean.mean() / mean
+    mean = _takeoff_thrust(rec, thrust, window)
+    return None if mean is None else mean.mean() / mean
 
 
 def balance_offset(
@@ -116,11 +122,5 @@ def balance_offset(
     r = np.asarray(positions, dtype=float)
     if r.shape != (4, 2):
         raise FlightLogError(f"rotor positions of shape {r.shape}: expected (4, 2) m")
-    got = _takeoff_end(rec, window)
-    if got is None:
-        return None
-    duty, vb = got
-    f = np.mean((thrust or firmware_thrust)(duty, vb[:, None]), axis=0)
-    if not np.all(f > 0.0):
-        return None
-    return (r * f[:, None]).sum(axis=0) / f.sum()
+    f = _takeoff_thrust(rec, thrust, window)
+    return None if f is None else (r * f[:, None]).sum(axis=0) / f.sum()
