@@ -1,8 +1,8 @@
 """``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error |
---true-state] [--trim | --no-com-offset] [--thrust-envelope] [--csv SIM.csv] [--plot P.png] [--json]``: a
-recorded flight's setpoints flown again by the firmware's controller on quadlab's plant, and
-the simulation against the real flight (``control.replay``; the envelope over the vehicle's
-thrust spread: ``control.replay_envelope``)."""
+--true-state] [--trim | --no-com-offset] [--thrust-envelope] [--csv SIM.csv] [--plot P.png]
+[--json]``: a recorded flight's setpoints flown again by the firmware's controller on
+quadlab's plant, and the simulation against the real flight (``control.replay``; the
+envelope over the vehicle's thrust spread: ``control.replay_envelope``)."""
 
 from __future__ import annotations
 
