@@ -192,7 +192,15 @@ def test_the_log_and_replay_commands_say_the_trim(
         figures[doc["trim"]] = doc["position_rmse_m"]
         if doc["trim"]:
             assert doc["motor_trim"][3] == pytest.approx(0.823, abs=0.01)
+            assert doc["com_offset_m"] is None  # the other reading of the same imbalance
+        else:
+            assert doc["motor_trim"] is None and 0.0 < np.hypot(*doc["com_offset_m"]) < 0.003
     assert figures[True] >= 2.0 * figures[False]
+    args = ["replay", log, "--vehicle", str(tmp_path / "v.json"), "--json", "--no-com-offset"]
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["com_offset_m"] is None
+    assert main([*args, "--trim"]) == 2  # two readings at once: a usage error
+    assert "not allowed with argument" in capsys.readouterr().err
 
 
 def test_the_firmware_loops_fly_a_weak_motor_within_a_centimetre_of_the_nominal(firmware):
