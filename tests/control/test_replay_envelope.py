@@ -66,13 +66,13 @@ def test_the_envelope_refuses_what_it_cannot_scale(flight_log, calibrated):
 def test_the_envelope_tells_a_replay_the_days_thrust_sets_from_one_it_does_not(
     firmware, flight_log, calibrated
 ):
-    """With the split's training curve (spread 1.9 %): the held-out Mellinger medium
-    trefoil, never at full duty, moves 4 mm over +-1 spread (bound 1 cm); the held-out PID
+    """With the split's training curve (spread 2.4 %): the held-out Mellinger medium
+    trefoil, never at full duty, moves 5 mm over +-1 spread (bound 1 cm); the held-out PID
     fast trefoil (a motor at full duty for 1.19 s, its height loop ringing by 0.6 m on a
-    3.2-3.5 V battery) replays 0.21 m off at the curve, 0.24 m at -1 spread and 0.17 m at
-    +1: it moves by a third of its error (bound >= 0.03 m), and more thrust brings it
-    closer, as the thrust fit found that flight's drone 5-9 % above the curve at its
-    highest duty. The ramp had a motor at full duty for 5.9 s (+-0.1)."""
+    3.2-3.5 V battery) replays 0.20 m off at the curve, 0.35 m at -1 spread and 0.11 m at
+    +1: it moves by about three quarters of its error (bound >= 0.03 m), and more thrust
+    brings it closer, the flight's drone being above the curve at its highest duty. The ramp
+    had a motor at full duty for 5.9 s (+-0.1)."""
     quiet = thrust_envelope(read_log(flight_log(QUIET)), calibrated)
     assert quiet.spread == pytest.approx(calibrated.thrust_spread)
     assert quiet.scales == pytest.approx((1 - quiet.spread, 1 + quiet.spread))
