@@ -1,8 +1,9 @@
 """``quadlab replay LOG [--vehicle V.json] [--controller C] [--estimate-error |
---true-state] [--trim | --no-com-offset] [--thrust-envelope] [--csv SIM.csv] [--plot P.png]
-[--json]``: a recorded flight's setpoints flown again by the firmware's controller on
-quadlab's plant, and the simulation against the real flight (``control.replay``; the
-envelope over the vehicle's thrust spread: ``control.replay_envelope``)."""
+--true-state] [--trim | --no-com-offset] [--thrust-envelope [--spread F]] [--csv SIM.csv]
+[--plot P.png] [--json]``: a recorded flight's setpoints flown again by the firmware's
+controller on quadlab's plant, and the simulation against the real flight
+(``control.replay``; the envelope over the vehicle's thrust spread, or ``--spread``:
+``control.replay_envelope``)."""
 
 from __future__ import annotations
 
@@ -75,6 +76,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "is the flight's thrust on the day (control.replay_envelope)",
     )
     p.add_argument(
+        "--spread",
+        type=float,
+        default=None,
+        metavar="F",
+        help="with --thrust-envelope: scale the curve by 1 -+ F instead (a fraction in "
+        "(0, 0.5); default the vehicle file's thrust_spread), e.g. to see how finely a "
+        "flight at full duty hangs on its thrust",
+    )
+    p.add_argument(
         "--csv",
         default=None,
         metavar="SIM.csv",
@@ -93,14 +103,17 @@ def _replay(args: argparse.Namespace) -> int:
     from quadlab.control.flightlogs import read_log
     from quadlab.control.replay import replay
     from quadlab.control.replay_envelope import thrust_envelope
+    from quadlab.experiments.cli import UsageError
 
+    if args.spread is not None and not args.thrust_envelope:
+        raise UsageError("--spread goes with --thrust-envelope")
     vehicle = read_vehicle(args.vehicle) if args.vehicle else None
-    if args.thrust_envelope and (vehicle is None or vehicle.thrust_spread is None):
-        from quadlab.experiments.cli import UsageError
-
+    if args.thrust_envelope and (
+        vehicle is None or (vehicle.thrust_spread is None and args.spread is None)
+    ):
         raise UsageError(
             "--thrust-envelope needs --vehicle with a thrust_spread (quadlab calibrate on "
-            "two flights or more writes it)"
+            "two flights or more writes it) or --spread"
         )
     rec = read_log(args.log)
     opts = {
@@ -113,7 +126,9 @@ def _replay(args: argparse.Namespace) -> int:
     res = replay(rec, vehicle=vehicle, **opts)
     env = None
     if args.thrust_envelope:
-        env = thrust_envelope(rec, vehicle, nominal_m=res.metrics["position_rmse_m"], **opts)
+        env = thrust_envelope(
+            rec, vehicle, args.spread, nominal_m=res.metrics["position_rmse_m"], **opts
+        )
     if args.csv:
         cols, rows = res.table()
         np.savetxt(args.csv, rows, delimiter=",", header=",".join(cols), comments="", fmt="%.9f")
@@ -157,8 +172,9 @@ def _replay(args: argparse.Namespace) -> int:
         if env is not None:
             lo, hi = env.position_rmse_m
             print(
-                f"thrust x{env.scales[0]:.3f} / x{env.scales[1]:.3f} (the vehicle's "
-                f"flight-to-flight spread): {lo:.3f} / {hi:.3f} m RMS, moved {env.moved_m:.3f} m"
+                f"thrust x{env.scales[0]:.3f} / x{env.scales[1]:.3f} ("
+                + ("the vehicle's flight-to-flight spread" if args.spread is None else "--spread")
+                + f"): {lo:.3f} / {hi:.3f} m RMS, moved {env.moved_m:.3f} m"
             )
     return 1 if res.diverged else 0
 

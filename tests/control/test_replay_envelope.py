@@ -105,3 +105,40 @@ def test_the_replay_command_gives_the_envelope(firmware, flight_log, calibrated,
     assert main(["replay", log, "--thrust-envelope"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--thrust-envelope needs --vehicle" in err and "\n" not in err
+
+
+def test_the_ramp_hangs_on_its_thrust_to_half_a_per_cent(firmware, flight_log, calibrated):
+    """The held-out ramp rides its ceiling (a motor at full duty for 5.9 s on a 3.2 V
+    battery, the real drone climbing at about 1.3 % above its weight). On the trim's reading
+    (``--trim``: the weak motor at full duty where the real one was) its replay on the
+    split's training curve is 0.97 m off at x1.02 of the curve and 0.15 m at x1.03 (bounds
+    0.5 and 0.2 m), and falls away at x0.97 (> 1 m): the flight hangs on its thrust to about
+    half a per cent, a fifth of the flights' spread (2.4 %), which no curve fitted on other
+    flights knows. On the centre-of-mass reading (the default) the four motors share the
+    ceiling and no level within +-4 % brings it nearer than 0.25 m (0.26-0.35 m)."""
+    rec = read_log(flight_log(RAMP))
+    near = thrust_envelope(rec, calibrated, 0.03, trim=True)
+    assert near.position_rmse_m[1] < 0.2 and near.position_rmse_m[0] > 1.0
+    assert thrust_envelope(rec, calibrated, 0.02, trim=True).position_rmse_m[1] > 0.5
+    com = thrust_envelope(rec, calibrated, 0.04)
+    assert min(com.nominal_m, *com.position_rmse_m) > 0.25
+
+
+def test_the_replay_command_takes_the_envelopes_spread(
+    firmware, flight_log, calibrated, tmp_path, capsys
+):
+    """``--spread F`` sets the envelope's scales to 1 -+ F; without ``--thrust-envelope``, or
+    outside (0, 0.5), it exits 2 with one line naming it."""
+    log = str(flight_log(QUIET))
+    calibrated.write(tmp_path / "v.json")
+    args = ["replay", log, "--vehicle", str(tmp_path / "v.json")]
+    assert main([*args, "--thrust-envelope", "--spread", "0.03", "--json"]) == 0
+    env = json.loads(capsys.readouterr().out)["thrust_envelope"]
+    assert env["spread"] == 0.03 and env["scales"] == pytest.approx([0.97, 1.03], abs=1e-12)
+    for bad, says in (
+        (["--spread", "0.03"], "--spread goes with"),
+        (["--thrust-envelope", "--spread", "0.7"], "thrust spread 0.7"),
+    ):
+        assert main([*args, *bad]) == 2
+        err = capsys.readouterr().err.strip()
+        assert says in err and "\n" not in err
