@@ -14,6 +14,7 @@ the file, field or value).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -102,7 +103,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             one_blas_thread()  # the run owns its process (control.worker_pool says why)
             warm_up()
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # so a cut pipe shows here, inside the handlers, not at exit
+        return code
     except NoSolutionError as exc:  # a well-formed request without a (safe) answer
         print(f"quadlab: {_what(exc)}: {exc}".splitlines()[0], file=sys.stderr)
         return 1
@@ -112,6 +115,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("quadlab: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``quadlab log LOG | head``): no traceback
+        _quiet_stdout()
+        return 141  # 128 + SIGPIPE, as the shell reports a piped command it cut short
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at the null device, so the interpreter's final flush of what the closed
+    pipe did not take raises nothing more (the ``signal`` module's documented recipe)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
 
 
 if __name__ == "__main__":

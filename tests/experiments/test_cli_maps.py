@@ -75,3 +75,21 @@ def test_a_command_imports_only_what_it_runs():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout
+
+
+def test_a_cut_pipe_ends_the_command_quietly():
+    """``quadlab ... | head``: a reader that goes away before the output is written ends the
+    command with 141 (128 + SIGPIPE, what a shell reports) and no traceback."""
+    import subprocess
+    import sys
+
+    p = subprocess.Popen(
+        [sys.executable, "-m", "quadlab.experiments.cli", "maps", "list"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    p.stdout.close()  # before the interpreter has started: every write meets a closed pipe
+    err = p.stderr.read().decode()
+    p.stderr.close()
+    assert p.wait(timeout=60) == 141, err
+    assert err == ""
