@@ -88,10 +88,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from quadlab.control.calibration import fit_thrust, to_vehicle_file
-    from quadlab.control.calibration.estimator import with_estimate_error
+    from quadlab.control.calibration.calibrate import calibrate
     from quadlab.control.calibration.thrust import NANOBENCH_MASS
-    from quadlab.control.calibration.trim import with_motor_trim
     from quadlab.control.errors import FlightLogError
     from quadlab.control.flightlogs import read_usable
 
@@ -105,31 +103,31 @@ def _calibrate(args: argparse.Namespace) -> int:
         raise FlightLogError(
             "--offset: the freewheel fit is pooled least squares (no offset to pick)"
         )
-    fit = fit_thrust(
+    cal = calibrate(
         train,
-        NANOBENCH_MASS if args.mass is None else args.mass,
-        freewheel=args.freewheel,
+        test,
+        mass=NANOBENCH_MASS if args.mass is None else args.mass,
         offset=args.offset,
+        freewheel=args.freewheel,
+        body=not args.no_body,
+        refine=args.refine,
+        # (--refine needs the bindings anyway, and says so itself before the tracking)
+        tracking=not args.no_tracking and (args.refine or _firmware_or_say()),
     )
-    veh = with_motor_trim(with_estimate_error(to_vehicle_file(fit, test), train), train)
-    body = None
-    if not args.no_body:
-        from quadlab.control.calibration.body import fit_body
+    veh, fit = cal.vehicle, cal.thrust
+    body = refined = tracking = None
+    if cal.body is not None:
         from quadlab.control.calibration.body import summary as body_summary
 
-        body_fit = fit_body(train, fit, held_out=test)
-        veh, body = body_fit.apply(veh), body_summary(body_fit)
-    refined = None
-    if args.refine:
-        from quadlab.control.calibration.refine import refine, summary
+        body = body_summary(cal.body)
+    if cal.refined is not None:
+        from quadlab.control.calibration.refine import summary
 
-        replay_fit = refine(veh, train, test)
-        veh, refined = replay_fit.apply(veh), summary(replay_fit)
-    tracking = None if args.no_tracking else _tracking(veh, train, test)
-    if tracking is not None:
+        refined = summary(cal.refined)
+    if cal.tracking is not None:
         from quadlab.control.calibration.tracking import summary as tracking_summary
 
-        veh, tracking = tracking.apply(veh), tracking_summary(tracking)
+        tracking = tracking_summary(cal.tracking)
     veh.write(args.out)
     hover = _mellinger_hover(veh)
     doc = {
@@ -294,17 +292,17 @@ def _spread(rel: float) -> str:
     return f"+- {rel:.1%} scale, flight bootstrap"
 
 
-def _tracking(veh, train, test):
-    """The tracking scale's fit (``calibration.tracking``), or None with a message when the
-    firmware bindings are not installed."""
-    from quadlab.control.calibration.tracking import fit_tracking_scale
-    from quadlab.control.firmware import FirmwareMissing
+def _firmware_or_say() -> bool:
+    """Whether the firmware bindings the tracking scale's replays need are installed; where
+    not, say so (the message names the install) and fit without it."""
+    from quadlab.control.firmware import FirmwareMissing, firmware_module
 
     try:
-        return fit_tracking_scale(veh, train, test)  # checks the bindings before any replay
-    except FirmwareMissing as exc:  # its message names the install
+        firmware_module()
+    except FirmwareMissing as exc:
         print(f"quadlab: tracking scale not fitted: {exc}", file=sys.stderr)
-        return None
+        return False
+    return True
 
 
 def _mellinger_hover(veh) -> float | None:

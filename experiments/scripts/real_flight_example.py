@@ -2,12 +2,12 @@
 library (the command-line equivalents are in README.md, "Real flights"):
 
 1. read a recorded flight (``control.flightlogs.read_log``) and say what it holds;
-2. calibrate the thrust curve on the official split's training flights
-   (``control.calibration.fit_thrust``), judged on the held-out ones, then the motor lag,
-   rotor drag and the drag's height above the centre of mass (``calibration.body.fit_body``),
-   and how much farther
-   off their paths the real flights flew than their replays (``calibration.tracking``, the
-   scenario set's tracking scale);
+2. calibrate the drone on the official split's training flights, judged on the held-out
+   ones, as ``quadlab calibrate`` does (``control.calibration.calibrate``): the thrust curve
+   (``calibration.thrust``), the estimate error and the worst motor trim its scenario set
+   flies, the motor lag, rotor drag and the drag's height above the centre of mass
+   (``calibration.body``), and how much farther off their paths the real flights flew than
+   their replays (``calibration.tracking``, the scenario set's tracking scale);
 3. replay the held-out flight through its firmware controller on the calibrated drone
    (``control.replay``): simulated against real;
 4. make the drone a ``VehicleParams`` on a battery (``VehicleFile.params``) and the scenario
@@ -27,10 +27,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from quadlab.control.calibration import fit_thrust, to_vehicle_file
-from quadlab.control.calibration.body import fit_body
-from quadlab.control.calibration.estimator import with_estimate_error
-from quadlab.control.calibration.tracking import fit_tracking_scale
+from quadlab.control.calibration.calibrate import calibrate
 from quadlab.control.flightlogs import read_log, read_usable
 from quadlab.control.flightlogs.splits import split
 from quadlab.control.replay import replay
@@ -51,11 +48,8 @@ def run(world_path: str, battery: float | None = None, folder: str | Path = NANO
     train, test = split(folder)  # 2
     train_recs, _ = read_usable(train)
     test_recs, _ = read_usable(test)
-    thrust = fit_thrust(train_recs)
-    vfile = with_estimate_error(to_vehicle_file(thrust, test_recs), train_recs)
-    vfile = fit_body(train_recs, thrust, held_out=test_recs).apply(vfile)
-    tracking = fit_tracking_scale(vfile, train_recs, test_recs)
-    vfile = tracking.apply(vfile)
+    cal = calibrate(train_recs, test_recs)
+    vfile, tracking = cal.vehicle, cal.tracking
     res = replay(rec, vehicle=vfile)  # 3
     vb = battery if battery is not None else vfile.battery_range[1]
     vehicle, spreads = vfile.params(vb), vfile.scenario_spreads()  # 4
