@@ -32,14 +32,14 @@ import numpy as np
 from quadlab.control.calibration import fit_thrust
 from quadlab.control.calibration.thrust import OFFSETS, thrust_residuals
 from quadlab.control.errors import ControlError
-from quadlab.control.flightlogs import read_usable
 from quadlab.experiments.results import strict_json
-
-NANOBENCH = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
-AZ_TARGET = 0.5
-"""m/s^2: the issue's vertical-acceleration RMSE target per flight."""
-HOVER_TARGET = 0.03
-"""The issue's hover-duty target per flight (a fraction)."""
+from quadlab.experiments.scripts.cross_validation import (
+    AZ_TARGET,
+    HOVER_TARGET,
+    NANOBENCH,
+    flights,
+    shuffled_folds,
+)
 
 
 def run(folder: str | Path = NANOBENCH, folds: int = 5, repeats: int = 4) -> dict[str, Any]:
@@ -50,28 +50,15 @@ def run(folder: str | Path = NANOBENCH, folds: int = 5, repeats: int = 4) -> dic
         ControlError: ``folds`` not an integer in [2, the number of usable flights],
             ``repeats`` not an integer >= 1, or no flight log in ``folder``.
     """
-    if not (isinstance(repeats, int) and repeats >= 1):
-        raise ControlError(f"repeats {repeats!r}: expected an integer >= 1")
-    if not (isinstance(folds, int) and folds >= 2):
-        raise ControlError(f"folds {folds!r}: expected an integer >= 2")
-    folder = Path(folder)
-    files = sorted(folder.glob("*.csv*")) if folder.is_dir() else []
-    if not files:
-        raise ControlError(f"{folder}: no flight log (*.csv, *.csv.gz) there")
-    recs, _ = read_usable(files)
-    if folds > len(recs):
-        raise ControlError(f"folds {folds}: more than the {len(recs)} usable flights")
-    rng = np.random.default_rng(0)
+    recs = flights(folder, folds, repeats)
     judged: dict[str, list[tuple[float, float]]] = {o: [] for o in OFFSETS}
-    for _ in range(repeats):
-        order = rng.permutation(len(recs))
-        for held in np.array_split(order, folds):
-            train = [recs[i] for i in order if i not in held]
-            for offset in OFFSETS:
-                fit = fit_thrust(train, offset=offset)
-                for i in held:
-                    r = thrust_residuals(fit, recs[i])
-                    judged[offset].append((r["az_rmse"], r["hover_rel"]))
+    for train_i, held in shuffled_folds(len(recs), folds, repeats):
+        train = [recs[i] for i in train_i]
+        for offset in OFFSETS:
+            fit = fit_thrust(train, offset=offset)
+            for i in held:
+                r = thrust_residuals(fit, recs[i])
+                judged[offset].append((r["az_rmse"], r["hover_rel"]))
     out: dict[str, Any] = {"flights": len(recs), "folds": folds, "repeats": repeats}
     for offset, rows in judged.items():
         az = np.array([a for a, _ in rows])
