@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from quadlab.control.calibration.body import BodyFit, fit_body
 from quadlab.control.calibration.estimator import with_estimate_error
@@ -22,6 +22,10 @@ from quadlab.control.calibration.thrust import to_vehicle_file as _thrust_file
 from quadlab.control.calibration.trim import with_motor_trim
 from quadlab.control.calibration.vehicle_file import VehicleFile
 from quadlab.control.flightlogs.record import FlightRecord
+
+if TYPE_CHECKING:  # both replay flights through the firmware: imported where run
+    from quadlab.control.calibration.refine import ReplayFit
+    from quadlab.control.calibration.tracking import TrackingFit
 
 
 @dataclass(frozen=True)
@@ -32,10 +36,8 @@ class Calibration:
     vehicle: VehicleFile
     thrust: ThrustFit
     body: BodyFit | None = None
-    refined: Any = None
-    """``calibration.refine.ReplayFit``, with ``refine``."""
-    tracking: Any = None
-    """``calibration.tracking.TrackingFit``, with ``tracking``."""
+    refined: ReplayFit | None = None
+    tracking: TrackingFit | None = None
 
 
 def calibrate(
