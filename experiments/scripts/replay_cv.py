@@ -25,15 +25,13 @@ their ceiling (the ramp, the PID fast trefoil, B2's fast circle); the tracking e
 outside 20 % (the ramp); the acceleration 5.0 % above 0.5 m/s^2, the hover 7.4 % above 3 %
 (README.md, "Real flights").
 
-Data: NanoBench (Ullah and Baca, "NanoBench: A Multi-Task Benchmark Dataset for
-Nano-Quadrotor System Identification, Control, and State Estimation", arXiv 2603.09908,
-2026; BSD 3-Clause), read from ``../shared/flight-logs/nanobench`` by default.
+Data: every flight is NanoBench's (Ullah and Baca, arXiv 2603.09908, 2026, the paper's
+full title in README.md; BSD 3-Clause, its licence in ``../shared/flight-logs``), read from
+``../shared/flight-logs/nanobench`` by default.
 """
 
 from __future__ import annotations
 
-import argparse
-import math
 import sys
 from collections import Counter
 from pathlib import Path
@@ -42,16 +40,8 @@ from typing import Any
 import numpy as np
 from quadlab.control.calibration import thrust_residuals
 from quadlab.control.calibration.calibrate import calibrate
-from quadlab.control.errors import ControlError
 from quadlab.control.replay import replay
-from quadlab.experiments.results import strict_json
-from quadlab.experiments.scripts.cross_validation import (
-    AZ_TARGET,
-    HOVER_TARGET,
-    NANOBENCH,
-    flights,
-    shuffled_folds,
-)
+from quadlab.experiments.scripts import cross_validation as cv
 
 REPLAY_MEAN_TARGET = 0.04
 """m: the issue's replay position RMSE target on average over the flights."""
@@ -61,7 +51,7 @@ TRACKING_TARGET = 0.2
 """The issue's bound on the simulated RMS tracking error against the real one (a fraction)."""
 
 
-def run(folder: str | Path = NANOBENCH, folds: int = 5, repeats: int = 1) -> dict[str, Any]:
+def run(folder: str | Path = cv.NANOBENCH, folds: int = 5, repeats: int = 1) -> dict[str, Any]:
     """Cross-validate the calibration over the distinct flights in ``folder`` (``folds``
     folds, ``repeats`` shuffles, seed 0); returns the held-out figures (SI units) and one row
     per held-out flight and shuffle.
@@ -71,9 +61,9 @@ def run(folder: str | Path = NANOBENCH, folds: int = 5, repeats: int = 1) -> dic
             ``repeats`` not an integer >= 1, or no flight log in ``folder``.
         FirmwareMissing: without the firmware bindings the replays need.
     """
-    recs = flights(folder, folds, repeats)
+    recs = cv.flights(folder, folds, repeats)
     rows: list[dict[str, Any]] = []
-    for train_i, held in shuffled_folds(len(recs), folds, repeats):
+    for train_i, held in cv.shuffled_folds(len(recs), folds, repeats):
         train = [recs[i] for i in train_i]
         cal = calibrate(train, tracking=False)
         for i in held:
@@ -99,38 +89,22 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     often), and the rows themselves."""
     e = np.array([r["position_rmse_m"] for r in rows])
     ratio = np.array([r["tracking_rms_sim_m"] / r["tracking_rms_real_m"] for r in rows])
-    az = np.array([r["az_rmse"] for r in rows])
-    hover = np.abs([r["hover_rel"] for r in rows if math.isfinite(r["hover_rel"])])
     missed = Counter(r["flight"] for r in rows if r["position_rmse_m"] > REPLAY_TARGET)
     return {
-        "held_out": len(rows),
+        **cv.acceleration_targets([r["az_rmse"] for r in rows], [r["hover_rel"] for r in rows]),
         "replay_mean_m": float(e.mean()),
         "replay_median_m": float(np.median(e)),
         "replay_max_m": float(e.max()),
         "replay_above_target": float(np.mean(e > REPLAY_TARGET)),
         "replay_missed": dict(missed.most_common()),
         "tracking_outside_target": float(np.mean(np.abs(ratio - 1.0) > TRACKING_TARGET)),
-        "az_mean": float(az.mean()),
-        "az_max": float(az.max()),
-        "az_above_target": float(np.mean(az > AZ_TARGET)),
-        "with_hover": len(hover),
-        "hover_max": float(hover.max()) if hover.size else None,
-        "hover_above_target": float(np.mean(hover > HOVER_TARGET)) if hover.size else None,
         "rows": rows,
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folder", nargs="?", default=str(NANOBENCH))
-    ap.add_argument("--folds", type=int, default=5)
-    ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--json", default=None)
-    args = ap.parse_args(argv)
-    try:
-        d = run(args.folder, args.folds, args.repeats)
-    except ControlError as exc:  # a bad folder or count, no bindings: one line, exit 2
-        print(f"replay_cv: {str(exc).splitlines()[0]}", file=sys.stderr)
+    d = cv.command("replay_cv", __doc__, run, 1, argv)
+    if d is None:
         return 2
     print(
         f"{d['flights']} flights, {d['folds']} folds x {d['repeats']} shuffles, "
@@ -150,18 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         f"  simulated tracking error more than {TRACKING_TARGET:.0%} off the real one: "
         f"{d['tracking_outside_target']:.1%}"
     )
-    hover = (
-        f"; hover {d['hover_above_target']:.1%} of {d['with_hover']} above "
-        f"{HOVER_TARGET:.0%} (worst {d['hover_max']:.2%})"
-        if d["with_hover"]
-        else ""
-    )
-    print(
-        f"  az {d['az_above_target']:.1%} above {AZ_TARGET} m/s^2 (mean {d['az_mean']:.3f}, "
-        f"worst {d['az_max']:.3f}){hover}"
-    )
-    if args.json:
-        Path(args.json).write_text(strict_json(d) + "\n", encoding="utf-8")
+    print(f"  {cv.acceleration_text(d)}")
     return 0
 
 

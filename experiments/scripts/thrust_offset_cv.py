@@ -22,21 +22,17 @@ Nano-Quadrotor System Identification, Control, and State Estimation", arXiv 2603
 
 from __future__ import annotations
 
-import argparse
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from quadlab.control.calibration import fit_thrust
 from quadlab.control.calibration.thrust import OFFSETS, thrust_residuals
-from quadlab.control.errors import ControlError
-from quadlab.experiments.results import strict_json
 from quadlab.experiments.scripts.cross_validation import (
-    AZ_TARGET,
-    HOVER_TARGET,
     NANOBENCH,
+    acceleration_targets,
+    acceleration_text,
+    command,
     flights,
     shuffled_folds,
 )
@@ -61,47 +57,17 @@ def run(folder: str | Path = NANOBENCH, folds: int = 5, repeats: int = 4) -> dic
                 judged[offset].append((r["az_rmse"], r["hover_rel"]))
     out: dict[str, Any] = {"flights": len(recs), "folds": folds, "repeats": repeats}
     for offset, rows in judged.items():
-        az = np.array([a for a, _ in rows])
-        hover = np.abs([h for _, h in rows if math.isfinite(h)])
-        out[offset] = {
-            "held_out": len(az),
-            "az_mean": float(az.mean()),
-            "az_max": float(az.max()),
-            "az_above_target": float(np.mean(az > AZ_TARGET)),
-            "with_hover": len(hover),
-            "hover_max": float(hover.max()) if hover.size else None,
-            "hover_above_target": float(np.mean(hover > HOVER_TARGET)) if hover.size else None,
-        }
+        out[offset] = acceleration_targets([a for a, _ in rows], [h for _, h in rows])
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folder", nargs="?", default=str(NANOBENCH))
-    ap.add_argument("--folds", type=int, default=5)
-    ap.add_argument("--repeats", type=int, default=4)
-    ap.add_argument("--json", default=None)
-    args = ap.parse_args(argv)
-    try:
-        doc = run(args.folder, args.folds, args.repeats)
-    except ControlError as exc:  # a bad folder or count: one line, exit 2
-        print(f"thrust_offset_cv: {str(exc).splitlines()[0]}", file=sys.stderr)
+    doc = command("thrust_offset_cv", __doc__, run, 4, argv)
+    if doc is None:
         return 2
     print(f"{doc['flights']} flights, {doc['folds']} folds x {doc['repeats']} shuffles:")
     for offset in OFFSETS:
-        d = doc[offset]
-        hover = (
-            f"; hover {d['hover_above_target']:.1%} above {HOVER_TARGET:.0%} of "
-            f"{d['with_hover']} (worst {d['hover_max']:.2%})"
-            if d["with_hover"]
-            else ""
-        )
-        print(
-            f"  {offset:14s} az {d['az_above_target']:.1%} of {d['held_out']} above "
-            f"{AZ_TARGET} m/s^2 (mean {d['az_mean']:.3f}, worst {d['az_max']:.3f}){hover}"
-        )
-    if args.json:
-        Path(args.json).write_text(strict_json(doc) + "\n", encoding="utf-8")
+        print(f"  {offset:14s} {acceleration_text(doc[offset])}")
     return 0
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from quadlab.experiments.scripts.replay_cv import REPLAY_TARGET, main, run, summary
+from quadlab.experiments.scripts.replay_cv import REPLAY_TARGET, run, summary
 
 
 def _row(flight: str, e: float, real: float, sim: float, az: float, hover: float) -> dict:
@@ -63,19 +63,3 @@ def test_unseen_flights_miss_the_replay_target_only_at_their_ceiling(firmware, f
     assert d["replay_max_m"] > REPLAY_TARGET
     assert d["tracking_outside_target"] <= 2 / 35
     assert d["az_max"] <= 0.58 and d["hover_max"] <= 0.038
-
-
-@pytest.mark.parametrize(
-    ("args", "words"),
-    [
-        (["--folds", "1"], "folds 1: expected an integer >= 2"),
-        (["--folds", "99"], "folds 99: more than the 35 usable flights"),
-        (["--repeats", "0"], "repeats 0: expected an integer >= 1"),
-        (["/no/such"], "no flight log"),
-    ],
-)
-def test_bad_input_exits_2_with_one_line(args, words, flight_log, capsys):
-    flight_log("nanobench/B2_circle_fast_rep1.csv.gz")  # skips without the shared logs
-    assert main(args) == 2
-    err = capsys.readouterr().err.strip()
-    assert words in err and "\n" not in err

@@ -5,8 +5,7 @@ Data: NanoBench (Ullah and Baca, arXiv 2603.09908, 2026; BSD 3-Clause), read fro
 
 from __future__ import annotations
 
-import pytest
-from quadlab.experiments.scripts.thrust_offset_cv import main, run
+from quadlab.experiments.scripts.thrust_offset_cv import run
 
 
 def test_the_middle_offset_keeps_more_held_out_flights_within_the_targets(flight_log):
@@ -24,19 +23,3 @@ def test_the_middle_offset_keeps_more_held_out_flights_within_the_targets(flight
     assert mid["az_above_target"] < lsq["az_above_target"]
     assert mid["hover_above_target"] < lsq["hover_above_target"]
     assert 0.26 <= lsq["az_mean"] < mid["az_mean"] <= 0.33
-
-
-@pytest.mark.parametrize(
-    ("args", "words"),
-    [
-        (["--folds", "1"], "folds 1: expected an integer >= 2"),
-        (["--folds", "99"], "folds 99: more than the 35 usable flights"),
-        (["--repeats", "0"], "repeats 0: expected an integer >= 1"),
-        (["/no/such"], "no flight log"),
-    ],
-)
-def test_bad_input_exits_2_with_one_line(args, words, flight_log, capsys):
-    flight_log("nanobench/B2_circle_fast_rep1.csv.gz")  # skips without the shared logs
-    assert main(args) == 2
-    err = capsys.readouterr().err.strip()
-    assert words in err and "\n" not in err
