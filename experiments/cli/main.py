@@ -122,9 +122,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _quiet_stdout() -> None:
     """Point stdout at the null device, so the interpreter's final flush of what the closed
-    pipe did not take raises nothing more (the ``signal`` module's documented recipe)."""
+    pipe did not take raises nothing more (the ``signal`` module's documented recipe); a
+    stdout without a file descriptor (a caller's own stream) is left as it is."""
+    try:
+        fd = sys.stdout.fileno()
+    except (OSError, ValueError):  # io.UnsupportedOperation is both
+        return
     devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, sys.stdout.fileno())
+    os.dup2(devnull, fd)
     os.close(devnull)
 
 

@@ -93,3 +93,16 @@ def test_a_cut_pipe_ends_the_command_quietly():
     p.stderr.close()
     assert p.wait(timeout=60) == 141, err
     assert err == ""
+
+
+def test_a_cut_pipe_on_a_stream_without_a_descriptor_ends_the_same(monkeypatch, capsys):
+    """Called from Python with stdout a stream of the caller's (no file descriptor), a
+    ``BrokenPipeError`` from the command still ends it with 141, the stream left as it was."""
+    import quadlab.experiments.cli.maps as maps_cli
+
+    def cut(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(maps_cli, "_list", cut, raising=True)
+    assert main(["maps", "list"]) == 141
+    assert capsys.readouterr().err == ""
