@@ -17,8 +17,12 @@ from typing import TYPE_CHECKING
 
 from quadlab.control.calibration.body import BodyFit, fit_body
 from quadlab.control.calibration.estimator import with_estimate_error
-from quadlab.control.calibration.thrust import NANOBENCH_MASS, ThrustFit, fit_thrust
-from quadlab.control.calibration.thrust import to_vehicle_file as _thrust_file
+from quadlab.control.calibration.thrust import (
+    NANOBENCH_MASS,
+    ThrustFit,
+    fit_thrust,
+    to_vehicle_file,
+)
 from quadlab.control.calibration.trim import with_motor_trim
 from quadlab.control.calibration.vehicle_file import VehicleFile
 from quadlab.control.flightlogs.record import FlightRecord
@@ -69,7 +73,7 @@ def calibrate(
     """
     train, held_out = list(train), list(held_out)
     fit = fit_thrust(train, mass, freewheel=freewheel, offset=offset)
-    veh = with_motor_trim(with_estimate_error(_thrust_file(fit, held_out), train), train)
+    veh = with_motor_trim(with_estimate_error(to_vehicle_file(fit, held_out), train), train)
     body_fit = fit_body(train, fit, held_out=held_out) if body else None
     if body_fit is not None:
         veh = body_fit.apply(veh)

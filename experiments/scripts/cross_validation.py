@@ -16,6 +16,7 @@ import numpy as np
 from quadlab.control.errors import ControlError
 from quadlab.control.flightlogs import read_usable
 from quadlab.control.flightlogs.record import FlightRecord
+from quadlab.experiments.results import strict_json
 
 NANOBENCH = Path(__file__).resolve().parents[2].parent / "shared" / "flight-logs" / "nanobench"
 AZ_TARGET = 0.5
@@ -110,7 +111,5 @@ def command(
         print(f"{name}: {str(exc).splitlines()[0]}", file=sys.stderr)
         return None
     if args.json:
-        from quadlab.experiments.results import strict_json
-
         Path(args.json).write_text(strict_json(out) + "\n", encoding="utf-8")
     return out
