@@ -41,12 +41,11 @@ import numpy as np
 from quadlab.control.calibration import thrust_residuals
 from quadlab.control.calibration.calibrate import calibrate
 from quadlab.control.replay import replay
+from quadlab.experiments.cli.calibrate import REPLAY_TARGET
 from quadlab.experiments.scripts import cross_validation as cv
 
 REPLAY_MEAN_TARGET = 0.04
 """m: the issue's replay position RMSE target on average over the flights."""
-REPLAY_TARGET = 0.08
-"""m: the issue's replay position RMSE target on every flight."""
 TRACKING_TARGET = 0.2
 """The issue's bound on the simulated RMS tracking error against the real one (a fraction)."""
 
