@@ -149,12 +149,13 @@ def _controller(path: Path, command: np.ndarray | None, airborne: np.ndarray) ->
         if name.startswith(ctl + "_"):
             return ctl, "the file name's prefix"
     flown = None if command is None else command[airborne]
-    if flown is not None and flown.size and np.all(np.nan_to_num(flown) == 0.0):
-        return "mellinger", (
-            "inferred: no prefix, and the PID's logged command is 0 over the whole airborne "
-            "phase (the PID did not run; Mellinger is the shared flights' other controller)"
-        )
     if flown is not None and flown.size:
+        if np.all(np.nan_to_num(flown) == 0.0):
+            return "mellinger", (
+                "inferred: no prefix, and the PID's logged command is 0 over the whole "
+                "airborne phase (the PID did not run; Mellinger is the shared flights' other "
+                "controller)"
+            )
         return "pid", "inferred: no prefix, and the PID's logged command runs while airborne"
     return "pid", "inferred: no prefix, the firmware's default (flight-logs README)"
 
